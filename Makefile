@@ -1,0 +1,63 @@
+# The two commands a new user starts with, and a few more. Each target installs what it needs
+# (toolchain/setup.sh, idempotent), configures and builds, then runs.
+#
+#   make run      the main job: host-sim on the bundled/real data, prints the results
+#   make test     build + unit/integration tests, then the same suite under ASan + UBSan
+#   make bench    Google Benchmark programs (ns per kernel update)
+#   make cross    the kernels (and firmware libraries) built for aarch64-linux-gnu and arm-none-eabi
+#   make format   clang-format every source file in place
+
+BUILD      ?= build
+BUILD_SAN  ?= build-san
+JOBS       ?= $(shell nproc)
+CMAKE_ARGS ?=
+SHARED     ?= ../shared/data
+
+.PHONY: all setup setup-targets configure build run test test-fast test-san bench cross format clean
+
+all: build
+
+setup:
+	@bash toolchain/setup.sh
+
+setup-targets:
+	@bash toolchain/setup.sh --targets
+
+configure: setup
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBRACELET_WERROR=ON $(CMAKE_ARGS) >/dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j$(JOBS)
+
+run: build
+	@bash host-sim/scripts/run.sh $(BUILD) $(SHARED)
+
+test-fast: build
+	@cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+test-san: setup
+	@cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBRACELET_SANITIZE=ON \
+	  -DBRACELET_BUILD_BENCH=OFF -DBRACELET_WERROR=ON $(CMAKE_ARGS) >/dev/null
+	@cmake --build $(BUILD_SAN) -j$(JOBS)
+	@cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j$(JOBS)
+
+test: test-fast test-san
+
+bench: build
+	@$(BUILD)/bin/bench-kernels --benchmark_min_time=0.2
+
+cross: setup-targets
+	@cmake -S . -B $(BUILD)-aarch64 -DCMAKE_TOOLCHAIN_FILE=toolchain/aarch64-linux-gnu.cmake \
+	  -DBRACELET_WERROR=ON >/dev/null
+	@cmake --build $(BUILD)-aarch64 -j$(JOBS)
+	@cmake -S . -B $(BUILD)-cm4f -DCMAKE_TOOLCHAIN_FILE=toolchain/arm-none-eabi-cortex-m4f.cmake \
+	  -DBRACELET_WERROR=ON >/dev/null
+	@cmake --build $(BUILD)-cm4f -j$(JOBS)
+	@echo "cross: kernels built for aarch64-linux-gnu ($(BUILD)-aarch64) and Cortex-M4F ($(BUILD)-cm4f)"
+
+format:
+	@git ls-files '*.cpp' '*.hpp' '*.h' '*.c' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD) $(BUILD_SAN) $(BUILD)-aarch64 $(BUILD)-cm4f

@@ -1,0 +1,1 @@
+# Drivers, written only against hal/ interfaces.

@@ -1,0 +1,18 @@
+# host-sim: a library with all PC-side logic (so tests link it) and the host-sim executable.
+# Each subfolder adds its sources with target_sources(bracelet_hostsim PRIVATE ...).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+
+add_library(bracelet_hostsim STATIC)
+target_include_directories(bracelet_hostsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bracelet_hostsim PUBLIC bracelet_kernels bracelet_hal PkgConfig::MATIO
+                      PRIVATE bracelet_warnings)
+
+foreach(sub io orient trace devices uwb sim app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()
+
+add_executable(host-sim main.cpp)
+target_link_libraries(host-sim PRIVATE bracelet_hostsim bracelet_warnings)

@@ -1,0 +1,12 @@
+// The host-sim subcommands. Each lives in its own file and is listed once in main.cpp's table.
+// A command returns the process exit code: 0 success, 1 runtime failure (bad input data, ...),
+// 2 usage error.
+#pragma once
+
+namespace bracelet::hostsim {
+
+int cmd_orient(int argc, char** argv);
+int cmd_eval_broad(int argc, char** argv);
+int cmd_synth_orient(int argc, char** argv);
+
+}  // namespace bracelet::hostsim

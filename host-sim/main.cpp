@@ -1,0 +1,46 @@
+// host-sim: the PC side of the bracelet node. `host-sim help` lists the commands.
+#include <cstdio>
+#include <cstring>
+
+#include "commands.hpp"
+
+namespace {
+
+struct Command {
+  const char* name;
+  int (*run)(int argc, char** argv);
+  const char* usage;
+};
+
+using namespace bracelet::hostsim;
+
+const Command kCommands[] = {
+    {"orient", cmd_orient,
+     "orient [--filter madgwick-euler|madgwick-rk4] [--beta B] [--scalar double|float|fixed] [--6d] "
+     "IN --out OUT.csv"},
+    {"eval-broad", cmd_eval_broad,
+     "eval-broad [DIR] [--json OUT.json] [--beta-grid B1,B2,...] [--scalars double,float,fixed]"},
+    {"synth-orient", cmd_synth_orient, "synth-orient --out DIR [--seconds S] [--rate HZ] [--seed N]"},
+};
+
+void print_usage(std::FILE* f) {
+  std::fprintf(f, "usage: host-sim COMMAND [ARGS]\n\ncommands:\n");
+  for (const Command& c : kCommands) std::fprintf(f, "  host-sim %s\n", c.usage);
+  std::fprintf(f, "\n`host-sim COMMAND --help` describes one command. See README.md.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "help") || !std::strcmp(argv[1], "--help") ||
+      !std::strcmp(argv[1], "-h")) {
+    print_usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  for (const Command& c : kCommands) {
+    if (!std::strcmp(argv[1], c.name)) return c.run(argc - 1, argv + 1);
+  }
+  std::fprintf(stderr, "host-sim: unknown command '%s'\n\n", argv[1]);
+  print_usage(stderr);
+  return 2;
+}

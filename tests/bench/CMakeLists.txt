@@ -1,0 +1,3 @@
+find_package(benchmark REQUIRED)
+add_executable(bench-kernels bench_kernels.cpp)
+target_link_libraries(bench-kernels PRIVATE bracelet_kernels benchmark::benchmark bracelet_warnings)

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Installs every Debian package the project needs. Idempotent: when all of them are present it only
+# says so and changes nothing; otherwise it runs `apt-get update` and installs the missing ones.
+#
+#   toolchain/setup.sh            host build, tests, host-sim (default)
+#   toolchain/setup.sh --targets  also the cross compilers and QEMU (aarch64, arm-none-eabi)
+#
+# Needs root (or sudo) only when something is missing.
+set -euo pipefail
+
+host_pkgs=(
+  build-essential cmake make pkg-config
+  libeigen3-dev          # Eigen 3.4, the kernels' matrix types
+  libgtest-dev libgmock-dev googletest   # GoogleTest / GoogleMock
+  libbenchmark-dev       # Google Benchmark
+  libmatio-dev           # MATLAB 5 reader for the BROAD trials
+  libgpiod-dev           # GPIO on the Linux SBC (1.6 API on Debian 12)
+  libusb-1.0-0-dev       # USB-to-SPI/I2C bridges
+  zlib1g-dev
+)
+target_pkgs=(
+  g++-aarch64-linux-gnu
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
+  qemu-user-static qemu-system-arm
+)
+
+pkgs=("${host_pkgs[@]}")
+if [[ "${1:-}" == "--targets" ]]; then pkgs+=("${target_pkgs[@]}"); fi
+
+missing=()
+for p in "${pkgs[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "setup: all ${#pkgs[@]} packages present"
+  exit 0
+fi
+
+echo "setup: installing ${missing[*]}"
+sudo=""
+if [[ $(id -u) -ne 0 ]]; then
+  if command -v sudo >/dev/null; then sudo="sudo"; else
+    echo "setup: not root and no sudo; install these packages: ${missing[*]}" >&2
+    exit 1
+  fi
+fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "setup: done"
