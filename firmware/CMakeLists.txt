@@ -1,1 +1,4 @@
 add_subdirectory(kernels)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt)
+  add_subdirectory(app)
+endif()

@@ -8,10 +8,12 @@ target_include_directories(bracelet_hostsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bracelet_hostsim PUBLIC bracelet_kernels bracelet_hal PkgConfig::MATIO
                       PRIVATE bracelet_warnings)
 
-foreach(sub io orient trace devices uwb sim app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
+# Every subfolder with a CMakeLists.txt adds its sources (io, orient, trace, devices, uwb, sim, ...).
+file(GLOB _parts RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
+list(SORT _parts)
+foreach(f ${_parts})
+  get_filename_component(sub ${f} DIRECTORY)
+  add_subdirectory(${sub})
 endforeach()
 
 add_executable(host-sim main.cpp)
