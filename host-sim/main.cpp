@@ -16,11 +16,13 @@ using namespace bracelet::hostsim;
 
 const Command kCommands[] = {
     {"orient", cmd_orient,
-     "orient [--filter madgwick-euler|madgwick-rk4] [--beta B] [--scalar double|float|fixed] [--6d] "
+     "orient [--filter madgwick-euler|madgwick-rk4] [--beta B] [--scalar double|float|fixed] "
+     "[--6d] "
      "IN --out OUT.csv"},
     {"eval-broad", cmd_eval_broad,
      "eval-broad [DIR] [--json OUT.json] [--beta-grid B1,B2,...] [--scalars double,float,fixed]"},
-    {"synth-orient", cmd_synth_orient, "synth-orient --out DIR [--seconds S] [--rate HZ] [--seed N]"},
+    {"synth-orient", cmd_synth_orient,
+     "synth-orient --out DIR [--seconds S] [--rate HZ] [--seed N]"},
 };
 
 void print_usage(std::FILE* f) {

@@ -1,6 +1,6 @@
 // Instantiates every kernel for double, float and fixed point. Built for every target (host,
-// aarch64-linux-gnu, arm-none-eabi) with EIGEN_NO_MALLOC and -fno-exceptions: if a kernel needed the
-// heap, exceptions or I/O, this would not build.
+// aarch64-linux-gnu, arm-none-eabi) with EIGEN_NO_MALLOC and -fno-exceptions: if a kernel needed
+// the heap, exceptions or I/O, this would not build.
 #include "bracelet/kernels/fixed.hpp"
 #include "bracelet/kernels/madgwick.hpp"
 #include "bracelet/kernels/quaternion.hpp"

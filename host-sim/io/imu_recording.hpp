@@ -1,4 +1,5 @@
-// IMU recordings on the PC: BROAD trials (MATLAB 5 .mat) and CSV sample files, loaded into one shape.
+// IMU recordings on the PC: BROAD trials (MATLAB 5 .mat) and CSV sample files, loaded into one
+// shape.
 #pragma once
 
 #include <cstddef>
@@ -12,10 +13,10 @@ namespace bracelet::hostsim {
 /// One IMU recording at a constant rate, sensor frame, SI units. The optical reference (if any) is
 /// sensor-to-ENU, scalar first, with NaN rows where tracking dropped.
 struct ImuRecording {
-  std::string name;            ///< file stem, e.g. "01_undisturbed_slow_rotation_A"
-  std::string path;            ///< where it was read from
-  double rate_hz = 0.0;        ///< sampling rate [Hz]
-  std::vector<double> t_s;     ///< sample times [s] from the start (i / rate_hz for BROAD)
+  std::string name;         ///< file stem, e.g. "01_undisturbed_slow_rotation_A"
+  std::string path;         ///< where it was read from
+  double rate_hz = 0.0;     ///< sampling rate [Hz]
+  std::vector<double> t_s;  ///< sample times [s] from the start (i / rate_hz for BROAD)
   std::vector<Eigen::Vector3d> gyr_rad_s;
   std::vector<Eigen::Vector3d> acc_m_s2;  ///< specific force
   std::vector<Eigen::Vector3d> mag_uT;
@@ -31,16 +32,17 @@ struct ImuRecording {
 
 /// Reads a BROAD trial (.mat: imu_gyr, imu_acc, imu_mag N x 3; opt_quat N x 4; movement N x 1;
 /// sampling_rate) or a CSV (`t_s,gx,gy,gz,ax,ay,az,mx,my,mz[,qw,qx,qy,qz][,movement]`, header line
-/// required). On failure returns false and sets `error` to a message that names the file and what is
-/// wrong (missing field, wrong shape, bad line).
+/// required). On failure returns false and sets `error` to a message that names the file and what
+/// is wrong (missing field, wrong shape, bad line).
 bool load_imu_recording(const std::string& path, ImuRecording& out, std::string& error);
 
 /// Writes a recording as a BROAD-shaped MATLAB 5 file (used for the synthetic recording of a fresh
 /// clone). Returns false with `error` set on failure.
 bool write_broad_mat(const std::string& path, const ImuRecording& rec, std::string& error);
 
-/// Resamples to `rate_hz` (linear interpolation of gyro/acc/mag; quaternion slerp for the reference,
-/// NaN kept NaN; movement by nearest sample). Used to bring a 285.714 Hz trial to the node's 100 Hz.
+/// Resamples to `rate_hz` (linear interpolation of gyro/acc/mag; quaternion slerp for the
+/// reference, NaN kept NaN; movement by nearest sample). Used to bring a 285.714 Hz trial to the
+/// node's 100 Hz.
 ImuRecording resample(const ImuRecording& in, double rate_hz);
 
 }  // namespace bracelet::hostsim

@@ -1,5 +1,5 @@
-// HAL interfaces: the only way drivers and the app loop reach hardware. Backends (linux/, usb/, mcu/,
-// host-sim's replay and device models) implement them and are chosen at link time.
+// HAL interfaces: the only way drivers and the app loop reach hardware. Backends (linux/, usb/,
+// mcu/, host-sim's replay and device models) implement them and are chosen at link time.
 //
 // All buffers are caller-owned spans; no interface allocates. Times are in microseconds of the
 // monotonic clock (std::uint64_t, wraps after 584 000 years).
@@ -13,18 +13,20 @@
 namespace bracelet::hal {
 
 /// Full-duplex SPI: for each transfer, chip select `cs` is asserted, `len` bytes are clocked out of
-/// `tx` (nullptr: zeros) while `len` bytes are clocked into `rx` (nullptr: discarded), and chip select
-/// is released. `clock_hz` is the SCLK for this transfer (the MPU9250 takes 1 MHz for configuration,
-/// up to 20 MHz for sensor registers); a backend uses the nearest rate it supports not above it.
+/// `tx` (nullptr: zeros) while `len` bytes are clocked into `rx` (nullptr: discarded), and chip
+/// select is released. `clock_hz` is the SCLK for this transfer (the MPU9250 takes 1 MHz for
+/// configuration, up to 20 MHz for sensor registers); a backend uses the nearest rate it supports
+/// not above it.
 class Spi {
  public:
   virtual ~Spi() = default;
-  virtual Status transfer(std::uint8_t cs, const std::uint8_t* tx, std::uint8_t* rx, std::size_t len,
-                          std::uint32_t clock_hz) = 0;
+  virtual Status transfer(std::uint8_t cs, const std::uint8_t* tx, std::uint8_t* rx,
+                          std::size_t len, std::uint32_t clock_hz) = 0;
 };
 
-/// I2C master with 7-bit addresses. `write_read` is a write followed by a read with a repeated start
-/// (no stop in between), as register reads need. A missing acknowledge is kNack, a stuck bus kTimeout.
+/// I2C master with 7-bit addresses. `write_read` is a write followed by a read with a repeated
+/// start (no stop in between), as register reads need. A missing acknowledge is kNack, a stuck bus
+/// kTimeout.
 class I2c {
  public:
   virtual ~I2c() = default;

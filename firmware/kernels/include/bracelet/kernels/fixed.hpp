@@ -10,20 +10,21 @@
 //     resolved to ~2e-6 rad, and one gradient step of the Madgwick filter (beta dt ~ 2.8e-4 at
 //     285 Hz, 8e-4 at 100 Hz) spans several hundred steps of the grid;
 //   - angular rates: the MPU9250's widest range, 2000 deg/s = 34.9 rad/s, fits with room;
-//   - specific force: +-16 g = +-157 m/s^2 fits; magnetic field: the AK8963's +-4912 uT does not, but
+//   - specific force: +-16 g = +-157 m/s^2 fits; magnetic field: the AK8963's +-4912 uT does not,
+//   but
 //     the geomagnetic field (25-65 uT) and disturbances up to +-2048 uT per axis do; values beyond
 //     saturate (see below), which only matters next to a magnet;
 //   - rate x time increments (w dt / 2 ~ 1e-4 rad per sample at 0.02 rad/s, 100 Hz) keep 2-3
-//     significant digits; a systematic rounding bias of half an LSB per step is 4.8e-5 rad/s at 100 Hz,
-//     far below gyro bias.
-//   Squared norms of vectors larger than 45 (|acc|^2 = 96 at rest, |mag|^2 = 2500) would overflow, so
-//   the kernels never form them in Q11.20: `norm()` below accumulates the squares of the raw values
-//   in 64 bits and takes an exact integer square root.
+//     significant digits; a systematic rounding bias of half an LSB per step is 4.8e-5 rad/s at 100
+//     Hz, far below gyro bias.
+//   Squared norms of vectors larger than 45 (|acc|^2 = 96 at rest, |mag|^2 = 2500) would overflow,
+//   so the kernels never form them in Q11.20: `norm()` below accumulates the squares of the raw
+//   values in 64 bits and takes an exact integer square root.
 //
 // Overflow behaviour: every operation saturates to [lowest(), highest()] instead of wrapping;
-// division by zero gives highest() or lowest() by the sign of the dividend (0/0 gives 0); the square
-// root of a negative number gives 0; conversion from a non-finite double gives 0 (callers reject
-// non-finite samples before they reach a kernel). Products and quotients round to nearest.
+// division by zero gives highest() or lowest() by the sign of the dividend (0/0 gives 0); the
+// square root of a negative number gives 0; conversion from a non-finite double gives 0 (callers
+// reject non-finite samples before they reach a kernel). Products and quotients round to nearest.
 //
 // Usable as an Eigen scalar: NumTraits are specialised at the end of this file, and sqrt/abs are
 // found by argument-dependent lookup.
@@ -63,7 +64,9 @@ class Fixed {
   explicit constexpr operator double() const {
     return static_cast<double>(raw_) / static_cast<double>(Wide{1} << FracBits);
   }
-  explicit constexpr operator float() const { return static_cast<float>(static_cast<double>(*this)); }
+  explicit constexpr operator float() const {
+    return static_cast<float>(static_cast<double>(*this));
+  }
 
   static constexpr Fixed highest() { return from_raw(kRawMax); }
   static constexpr Fixed lowest() { return from_raw(kRawMin); }

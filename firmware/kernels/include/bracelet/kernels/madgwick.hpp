@@ -1,14 +1,16 @@
 // The paper's Madgwick MARG orientation filter (Shi et al. 2023, section 2, eq. 7-21, Algorithm 1),
 // implemented as the paper gives it, with the corrections listed in ../shared/paper.md:
 //   - eq. 7 is first-order Euler with w(t) (the paper calls it "second-order");
-//   - eq. 8's RK4 stages are taken at q + (dt/2) k (the paper omits dt); k1 uses w(t-1), k2 and k3 the
+//   - eq. 8's RK4 stages are taken at q + (dt/2) k (the paper omits dt); k1 uses w(t-1), k2 and k3
+//   the
 //     mid-point rate (w(t-1) + w(t)) / 2, k4 uses w(t);
-//   - Algorithm 1's "b <- h" is replaced by eq. 15, b = [0 0 sqrt(h_x^2 + h_y^2) h_z] (y-z plane, ENU);
+//   - Algorithm 1's "b <- h" is replaced by eq. 15, b = [0 0 sqrt(h_x^2 + h_y^2) h_z] (y-z plane,
+//   ENU);
 //   - the objective, Jacobian and distortion compensation are evaluated at the previous estimate
 //     q(t-1) with the current accelerometer and magnetometer samples.
-// Fallbacks: a zero-norm (or non-finite) accelerometer or magnetometer sample skips that correction; a
-// zero gradient skips the gradient step; a non-finite gyro sample skips the propagation. Nothing here
-// divides by zero. Pure: no heap, no I/O, no exceptions.
+// Fallbacks: a zero-norm (or non-finite) accelerometer or magnetometer sample skips that
+// correction; a zero gradient skips the gradient step; a non-finite gyro sample skips the
+// propagation. Nothing here divides by zero. Pure: no heap, no I/O, no exceptions.
 #pragma once
 
 #include <cstdint>
@@ -50,15 +52,17 @@ enum MadgwickFlag : std::uint8_t {
 
 template <typename T>
 struct MadgwickState {
-  Quat<T> q_nav_body = quat_identity<T>();  ///< orientation estimate, body to navigation frame
+  Quat<T> q_nav_body = quat_identity<T>();   ///< orientation estimate, body to navigation frame
   Vec3<T> gyr_prev_rad_s = Vec3<T>::Zero();  ///< w(t-1) for the RK4 stages
   bool has_prev_gyr = false;                 ///< false until the first gyro sample
 };
 
-// ---- Objective functions and Jacobians (eq. 9-13) -------------------------------------------------
+// ---- Objective functions and Jacobians (eq. 9-13)
+// -------------------------------------------------
 
 /// f = q* (x) d (x) q - s for a reference d = [0 0 d_y d_z] and a unit measurement s (eq. 11, 13):
-/// the reference rotated into the body frame minus the measurement. d = [0 0 0 1] is gravity (eq. 12).
+/// the reference rotated into the body frame minus the measurement. d = [0 0 0 1] is gravity (eq.
+/// 12).
 template <typename T>
 inline Vec3<T> objective_yz(const Quat<T>& q, T d_y, T d_z, const Vec3<T>& s) {
   const T w = q(0), x = q(1), y = q(2), z = q(3);
@@ -75,8 +79,8 @@ inline Eigen::Matrix<T, 3, 4> objective_yz_jacobian(const Quat<T>& q, T d_y, T d
   const T two_y = T(2) * d_y, two_z = T(2) * d_z, four_y = T(4) * d_y, four_z = T(4) * d_z;
   Eigen::Matrix<T, 3, 4> j;
   j << two_y * z - two_z * y, two_y * y + two_z * z, two_y * x - two_z * w, two_y * w + two_z * x,
-      two_z * x, -four_y * x + two_z * w, two_z * z, -four_y * z + two_z * y,
-      -two_y * x, -two_y * w - four_z * x, two_y * z - four_z * y, two_y * y;
+      two_z * x, -four_y * x + two_z * w, two_z * z, -four_y * z + two_z * y, -two_y * x,
+      -two_y * w - four_z * x, two_y * z - four_z * y, two_y * y;
   return j;
 }
 
@@ -90,9 +94,8 @@ template <typename T>
 inline Eigen::Matrix<T, 3, 4> gravity_jacobian(const Quat<T>& q) {
   const T two(2), four(4);
   Eigen::Matrix<T, 3, 4> j;
-  j << -two * q(2), two * q(3), -two * q(0), two * q(1),
-       two * q(1), two * q(0), two * q(3), two * q(2),
-       T(0), -four * q(1), -four * q(2), T(0);
+  j << -two * q(2), two * q(3), -two * q(0), two * q(1), two * q(1), two * q(0), two * q(3),
+      two * q(2), T(0), -four * q(1), -four * q(2), T(0);
   return j;
 }
 
@@ -100,13 +103,14 @@ inline Eigen::Matrix<T, 3, 4> gravity_jacobian(const Quat<T>& q) {
 /// b = [0 0 sqrt(h_x^2 + h_y^2) h_z]. Returns false when the horizontal part is zero.
 template <typename T>
 inline bool magnetic_reference(const Quat<T>& q, const Vec3<T>& m, T& b_y, T& b_z) {
-  const Vec3<T> h = quat_rotate(q, m);  // eq. 14
+  const Vec3<T> h = quat_rotate(q, m);    // eq. 14
   b_y = norm(Vec3<T>(h(0), h(1), T(0)));  // eq. 15
   b_z = h(2);
   return b_y > T(0);
 }
 
-// ---- Integration (eq. 6-8) ------------------------------------------------------------------------
+// ---- Integration (eq. 6-8)
+// ------------------------------------------------------------------------
 
 /// First-order Euler step q + dt q_dot(q, w(t)) (eq. 7), not normalised.
 template <typename T>
@@ -117,18 +121,20 @@ inline Quat<T> euler_step(const Quat<T>& q, const Vec3<T>& gyr_rad_s, T dt_s) {
 /// Classical RK4 step (eq. 8 with the dt the paper omits): k1 at w(t-1), k2 and k3 at the mid-point
 /// rate, k4 at w(t). Not normalised.
 template <typename T>
-inline Quat<T> rk4_step(const Quat<T>& q, const Vec3<T>& gyr_prev_rad_s, const Vec3<T>& gyr_mid_rad_s,
-                        const Vec3<T>& gyr_rad_s, T dt_s) {
+inline Quat<T> rk4_step(const Quat<T>& q, const Vec3<T>& gyr_prev_rad_s,
+                        const Vec3<T>& gyr_mid_rad_s, const Vec3<T>& gyr_rad_s, T dt_s) {
   const T half_dt = dt_s * T(0.5);
   const Quat<T> k1 = quat_rate(q, gyr_prev_rad_s);
   const Quat<T> k2 = quat_rate(Quat<T>(q + k1 * half_dt), gyr_mid_rad_s);
   const Quat<T> k3 = quat_rate(Quat<T>(q + k2 * half_dt), gyr_mid_rad_s);
   const Quat<T> k4 = quat_rate(Quat<T>(q + k3 * dt_s), gyr_rad_s);
-  const T sixth_dt = dt_s / T(6);
-  return q + (k1 + k2 * T(2) + k3 * T(2) + k4) * sixth_dt;
+  // (sum * dt) / 6 rather than sum * (dt / 6): in fixed point dt / 6 would carry a systematic
+  // relative rounding error of up to 1e-3 (a gyro scale error); the product first keeps it random.
+  return q + (k1 + k2 * T(2) + k3 * T(2) + k4) * dt_s / T(6);
 }
 
-// ---- The filter -----------------------------------------------------------------------------------
+// ---- The filter
+// -----------------------------------------------------------------------------------
 
 template <typename T>
 class Madgwick {
@@ -165,7 +171,8 @@ class Madgwick {
       Vec3<T> m;
       T b_y(0), b_z(0);
       if (normalize_into(mag, m) && magnetic_reference(q, m, b_y, b_z)) {  // eq. 14-15
-        grad += objective_yz_jacobian(q, b_y, b_z).transpose() * objective_yz(q, b_y, b_z, m);  // eq. 13
+        grad += objective_yz_jacobian(q, b_y, b_z).transpose() *
+                objective_yz(q, b_y, b_z, m);  // eq. 13
         flags |= kMadgwickMagUsed;
       } else {
         flags |= kMadgwickMagSkipped;

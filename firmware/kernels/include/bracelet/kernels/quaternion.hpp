@@ -128,7 +128,8 @@ template <typename T>
 inline bool quat_from_acc(const Vec3<T>& acc, Quat<T>& q_nav_body) {
   Vec3<T> up;
   if (!normalize_into(acc, up)) return false;
-  // q rotates up (body) onto e_z: q = [1 + up_z, up_y, -up_x, 0] normalised (up x e_z = [up_y, -up_x, 0]).
+  // q rotates up (body) onto e_z: q = [1 + up_z, up_y, -up_x, 0] normalised (up x e_z = [up_y,
+  // -up_x, 0]).
   const T w = T(1) + up(2);
   if (!(w > T(1e-6))) {  // upside down: rotate by pi about x
     q_nav_body = Quat<T>(T(0), T(1), T(0), T(0));

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "bracelet/kernels/fixed.hpp"
 
@@ -66,8 +67,8 @@ inline typename Derived::Scalar norm(const Eigen::MatrixBase<Derived>& v) {
   }
 }
 
-/// v / |v| when |v| > 0. Returns false (and leaves `out` untouched) for a zero-norm or non-finite v:
-/// the caller then skips whatever needed the direction, it never divides by zero.
+/// v / |v| when |v| > 0. Returns false (and leaves `out` untouched) for a zero-norm or non-finite
+/// v: the caller then skips whatever needed the direction, it never divides by zero.
 template <typename Derived, typename Out>
 inline bool normalize_into(const Eigen::MatrixBase<Derived>& v, Out& out) {
   using T = typename Derived::Scalar;

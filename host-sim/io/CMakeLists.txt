@@ -1,0 +1,4 @@
+target_sources(bracelet_hostsim PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/csv.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/imu_recording.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/json.cpp)

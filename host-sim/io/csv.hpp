@@ -1,0 +1,38 @@
+// A small CSV reader for numeric tables with a header line. Errors name the file and line.
+#pragma once
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace bracelet::hostsim {
+
+class CsvReader {
+ public:
+  /// Opens `path` and reads the header. False with `error` set when the file cannot be read or is
+  /// empty.
+  bool open(const std::string& path, std::string& error);
+  /// Index of a header column, -1 if absent.
+  int column(const std::string& name) const;
+  const std::vector<std::string>& header() const { return header_; }
+  /// Next data row as numbers (empty field or "nan" -> NaN). False at the end (error empty) or on a
+  /// bad row (error names file:line and the column). Blank lines are skipped.
+  bool next(std::vector<double>& row, std::string& error);
+  /// Next data row as raw strings (same rules for blank lines and field count).
+  bool next_fields(std::vector<std::string>& fields, std::string& error);
+  /// Line number (1-based) of the row last returned.
+  std::size_t line() const { return line_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::ifstream in_;
+  std::string path_;
+  std::vector<std::string> header_;
+  std::size_t line_ = 0;
+};
+
+/// Splits one CSV line at commas (no quoting: the project's files never quote), trimming spaces and
+/// a trailing carriage return.
+std::vector<std::string> split_csv_line(const std::string& line);
+
+}  // namespace bracelet::hostsim

@@ -1,0 +1,321 @@
+#include "io/imu_recording.hpp"
+
+#include <matio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "io/csv.hpp"
+
+namespace bracelet::hostsim {
+namespace {
+
+struct MatCloser {
+  void operator()(mat_t* m) const { Mat_Close(m); }
+};
+struct VarFreer {
+  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+};
+using MatPtr = std::unique_ptr<mat_t, MatCloser>;
+using VarPtr = std::unique_ptr<matvar_t, VarFreer>;
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string stem_of(const std::string& path) {
+  std::string base = path.substr(path.find_last_of('/') + 1);
+  const auto dot = base.find_last_of('.');
+  return dot == std::string::npos ? base : base.substr(0, dot);
+}
+
+// Reads a real double matrix `name` of shape rows x cols (rows = 0: any) into column-major `data`.
+bool read_matrix(mat_t* mat, const std::string& file, const char* name, std::size_t rows,
+                 std::size_t cols, std::vector<double>& data, std::size_t& n_rows,
+                 std::string& error) {
+  VarPtr v(Mat_VarRead(mat, name));
+  if (!v) {
+    error = file + ": missing field '" + name + "'";
+    return false;
+  }
+  if (v->rank != 2 || v->isComplex || v->data == nullptr) {
+    error = file + ": field '" + name + "' is not a real numeric matrix";
+    return false;
+  }
+  const std::size_t r = v->dims[0], c = v->dims[1];
+  if ((rows != 0 && r != rows) || c != cols) {
+    std::ostringstream os;
+    os << file << ": field '" << name << "' has shape " << r << " x " << c << ", expected "
+       << (rows ? std::to_string(rows) : std::string("N")) << " x " << cols;
+    error = os.str();
+    return false;
+  }
+  // Numeric classes (double, single, integers, logical as uint8) converted to double.
+  const std::size_t count = r * c;
+  data.resize(count);
+  auto copy = [&](auto* p) {
+    for (std::size_t k = 0; k < count; ++k) data[k] = static_cast<double>(p[k]);
+  };
+  switch (v->data_type) {
+    case MAT_T_DOUBLE:
+      copy(static_cast<const double*>(v->data));
+      break;
+    case MAT_T_SINGLE:
+      copy(static_cast<const float*>(v->data));
+      break;
+    case MAT_T_INT8:
+      copy(static_cast<const std::int8_t*>(v->data));
+      break;
+    case MAT_T_UINT8:
+      copy(static_cast<const std::uint8_t*>(v->data));
+      break;
+    case MAT_T_INT16:
+      copy(static_cast<const std::int16_t*>(v->data));
+      break;
+    case MAT_T_UINT16:
+      copy(static_cast<const std::uint16_t*>(v->data));
+      break;
+    case MAT_T_INT32:
+      copy(static_cast<const std::int32_t*>(v->data));
+      break;
+    case MAT_T_UINT32:
+      copy(static_cast<const std::uint32_t*>(v->data));
+      break;
+    default:
+      error = file + ": field '" + name + "' has an unsupported element type";
+      return false;
+  }
+  n_rows = r;
+  return true;
+}
+
+void count_nonfinite(ImuRecording& rec) {
+  rec.nonfinite_gyr = rec.nonfinite_acc = rec.nonfinite_mag = 0;
+  for (std::size_t i = 0; i < rec.size(); ++i) {
+    if (!rec.gyr_rad_s[i].allFinite()) ++rec.nonfinite_gyr;
+    if (!rec.acc_m_s2[i].allFinite()) ++rec.nonfinite_acc;
+    if (!rec.mag_uT[i].allFinite()) ++rec.nonfinite_mag;
+  }
+}
+
+bool load_mat(const std::string& path, ImuRecording& out, std::string& error) {
+  MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  if (!mat) {
+    error = path + ": cannot open as a MATLAB 5 file";
+    return false;
+  }
+  std::vector<double> gyr, acc, mag, quat, mov, rate;
+  std::size_t n = 0, n2 = 0;
+  if (!read_matrix(mat.get(), path, "imu_gyr", 0, 3, gyr, n, error)) return false;
+  if (!read_matrix(mat.get(), path, "imu_acc", n, 3, acc, n2, error)) return false;
+  if (!read_matrix(mat.get(), path, "imu_mag", n, 3, mag, n2, error)) return false;
+  if (!read_matrix(mat.get(), path, "sampling_rate", 1, 1, rate, n2, error)) return false;
+  if (!(rate[0] > 0.0) || !std::isfinite(rate[0])) {
+    error = path + ": sampling_rate is not a positive number";
+    return false;
+  }
+  // The reference and the movement mask are optional for `orient`, required for evaluation.
+  {
+    VarPtr probe(Mat_VarReadInfo(mat.get(), "opt_quat"));
+    if (probe && !read_matrix(mat.get(), path, "opt_quat", n, 4, quat, n2, error)) return false;
+  }
+  {
+    VarPtr probe(Mat_VarReadInfo(mat.get(), "movement"));
+    if (probe && !read_matrix(mat.get(), path, "movement", n, 1, mov, n2, error)) return false;
+  }
+  out = ImuRecording{};
+  out.name = stem_of(path);
+  out.path = path;
+  out.rate_hz = rate[0];
+  out.t_s.resize(n);
+  out.gyr_rad_s.resize(n);
+  out.acc_m_s2.resize(n);
+  out.mag_uT.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    out.t_s[i] = static_cast<double>(i) / out.rate_hz;
+    out.gyr_rad_s[i] = {gyr[i], gyr[n + i], gyr[2 * n + i]};
+    out.acc_m_s2[i] = {acc[i], acc[n + i], acc[2 * n + i]};
+    out.mag_uT[i] = {mag[i], mag[n + i], mag[2 * n + i]};
+  }
+  if (!quat.empty()) {
+    out.ref_q_nav_body.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      out.ref_q_nav_body[i] = {quat[i], quat[n + i], quat[2 * n + i], quat[3 * n + i]};
+    }
+  }
+  if (!mov.empty()) {
+    out.movement.resize(n);
+    for (std::size_t i = 0; i < n; ++i) out.movement[i] = mov[i] > 0.5 ? 1 : 0;
+  }
+  count_nonfinite(out);
+  return true;
+}
+
+bool load_csv(const std::string& path, ImuRecording& out, std::string& error) {
+  CsvReader csv;
+  if (!csv.open(path, error)) return false;
+  static const char* kRequired[] = {"t_s", "gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"};
+  int col[10];
+  for (int k = 0; k < 10; ++k) {
+    col[k] = csv.column(kRequired[k]);
+    if (col[k] < 0) {
+      error = path + ":1: missing column '" + kRequired[k] +
+              "' (expected t_s,gx,gy,gz,ax,ay,az,mx,my,mz)";
+      return false;
+    }
+  }
+  const int cq[4] = {csv.column("qw"), csv.column("qx"), csv.column("qy"), csv.column("qz")};
+  const bool has_q = cq[0] >= 0 && cq[1] >= 0 && cq[2] >= 0 && cq[3] >= 0;
+  const int cmov = csv.column("movement");
+  out = ImuRecording{};
+  out.name = stem_of(path);
+  out.path = path;
+  std::vector<double> row;
+  while (csv.next(row, error)) {
+    double v[10];
+    for (int k = 0; k < 10; ++k) v[k] = row[col[k]];
+    if (!std::isfinite(v[0])) {
+      error = path + ":" + std::to_string(csv.line()) + ": t_s is not a finite number";
+      return false;
+    }
+    if (!out.t_s.empty() && !(v[0] > out.t_s.back())) {
+      error = path + ":" + std::to_string(csv.line()) + ": t_s does not increase";
+      return false;
+    }
+    out.t_s.push_back(v[0]);
+    out.gyr_rad_s.emplace_back(v[1], v[2], v[3]);
+    out.acc_m_s2.emplace_back(v[4], v[5], v[6]);
+    out.mag_uT.emplace_back(v[7], v[8], v[9]);
+    if (has_q) out.ref_q_nav_body.emplace_back(row[cq[0]], row[cq[1]], row[cq[2]], row[cq[3]]);
+    if (cmov >= 0) out.movement.push_back(row[cmov] > 0.5 ? 1 : 0);
+  }
+  if (!error.empty()) return false;
+  if (out.size() < 2) {
+    error = path + ": fewer than 2 samples";
+    return false;
+  }
+  // Rate from the median sample interval.
+  std::vector<double> d(out.size() - 1);
+  for (std::size_t i = 1; i < out.size(); ++i) d[i - 1] = out.t_s[i] - out.t_s[i - 1];
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  out.rate_hz = 1.0 / d[d.size() / 2];
+  count_nonfinite(out);
+  return true;
+}
+
+}  // namespace
+
+bool load_imu_recording(const std::string& path, ImuRecording& out, std::string& error) {
+  error.clear();
+  if (ends_with(path, ".mat")) return load_mat(path, out, error);
+  if (ends_with(path, ".csv")) return load_csv(path, out, error);
+  error = path + ": unknown input type (expected a BROAD .mat trial or a .csv of samples)";
+  return false;
+}
+
+bool write_broad_mat(const std::string& path, const ImuRecording& rec, std::string& error) {
+  MatPtr mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
+  if (!mat) {
+    error = path + ": cannot create";
+    return false;
+  }
+  const std::size_t n = rec.size();
+  auto put = [&](const char* name, std::size_t cols, auto get) {
+    std::vector<double> data(n * cols);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < cols; ++c) data[c * n + i] = get(i, c);
+    size_t dims[2] = {n, cols};
+    VarPtr v(Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data.data(), 0));
+    return v && Mat_VarWrite(mat.get(), v.get(), MAT_COMPRESSION_ZLIB) == 0;
+  };
+  bool ok = put("imu_gyr", 3, [&](std::size_t i, std::size_t c) { return rec.gyr_rad_s[i](c); }) &&
+            put("imu_acc", 3, [&](std::size_t i, std::size_t c) { return rec.acc_m_s2[i](c); }) &&
+            put("imu_mag", 3, [&](std::size_t i, std::size_t c) { return rec.mag_uT[i](c); });
+  if (ok && rec.has_reference())
+    ok = put("opt_quat", 4, [&](std::size_t i, std::size_t c) { return rec.ref_q_nav_body[i](c); });
+  if (ok && !rec.movement.empty())
+    ok = put("movement", 1, [&](std::size_t i, std::size_t) { return double(rec.movement[i]); });
+  if (ok) {
+    double r = rec.rate_hz;
+    size_t dims[2] = {1, 1};
+    VarPtr v(Mat_VarCreate("sampling_rate", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &r, 0));
+    ok = v && Mat_VarWrite(mat.get(), v.get(), MAT_COMPRESSION_NONE) == 0;
+  }
+  if (!ok) error = path + ": write failed";
+  return ok;
+}
+
+namespace {
+Eigen::Vector4d slerp(const Eigen::Vector4d& a, Eigen::Vector4d b, double u) {
+  double d = a.dot(b);
+  if (d < 0) {
+    b = -b;
+    d = -d;
+  }
+  if (d > 0.9995) return (a + u * (b - a)).normalized();
+  const double th = std::acos(std::min(1.0, d));
+  return (std::sin((1 - u) * th) * a + std::sin(u * th) * b) / std::sin(th);
+}
+}  // namespace
+
+ImuRecording resample(const ImuRecording& in, double rate_hz) {
+  // Anti-aliased: each output sample is the mean of the input samples within half an output period
+  // of it (a box filter of one output period, first null at rate_hz; no delay). The reference
+  // orientation is interpolated (slerp), the movement flag taken from the nearest input sample.
+  ImuRecording out;
+  out.name = in.name;
+  out.path = in.path;
+  out.rate_hz = rate_hz;
+  if (in.size() < 2 || !(rate_hz > 0.0)) return out;
+  const double t0 = in.t_s.front(), t1 = in.t_s.back();
+  const double half = 0.5 / rate_hz;
+  const std::size_t n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz)) + 1;
+  std::size_t j = 0, lo = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = t0 + static_cast<double>(i) / rate_hz;
+    while (j + 2 < in.size() && in.t_s[j + 1] <= t) ++j;
+    while (lo + 1 < in.size() && in.t_s[lo] < t - half) ++lo;
+    Eigen::Vector3d g = Eigen::Vector3d::Zero(), a = g, m = g;
+    int cnt = 0;
+    for (std::size_t k = lo; k < in.size() && in.t_s[k] <= t + half; ++k, ++cnt) {
+      g += in.gyr_rad_s[k];
+      a += in.acc_m_s2[k];
+      m += in.mag_uT[k];
+    }
+    if (cnt == 0) {
+      g = in.gyr_rad_s[j];
+      a = in.acc_m_s2[j];
+      m = in.mag_uT[j];
+      cnt = 1;
+    }
+    const double u = std::clamp((t - in.t_s[j]) / (in.t_s[j + 1] - in.t_s[j]), 0.0, 1.0);
+    out.t_s.push_back(t - t0);
+    out.gyr_rad_s.push_back(g / cnt);
+    out.acc_m_s2.push_back(a / cnt);
+    out.mag_uT.push_back(m / cnt);
+    if (in.has_reference()) {
+      const Eigen::Vector4d& qa = in.ref_q_nav_body[j];
+      const Eigen::Vector4d& qb = in.ref_q_nav_body[j + 1];
+      if (qa.allFinite() && qb.allFinite()) {
+        out.ref_q_nav_body.push_back(slerp(qa, qb, u));
+      } else {
+        const Eigen::Vector4d& near = u < 0.5 ? qa : qb;
+        out.ref_q_nav_body.push_back(
+            near.allFinite() ? near
+                             : Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN()));
+      }
+    }
+    if (!in.movement.empty()) out.movement.push_back(in.movement[u < 0.5 ? j : j + 1]);
+  }
+  count_nonfinite(out);
+  return out;
+}
+
+}  // namespace bracelet::hostsim
