@@ -1,0 +1,1 @@
+bracelet_add_test(test_mpu9250 SOURCES test_mpu9250.cpp LIBS bracelet_hostsim bracelet_mpu9250)
