@@ -10,6 +10,7 @@
 BUILD      ?= build
 BUILD_SAN  ?= build-san
 JOBS       ?= $(shell nproc)
+MAKEFLAGS  += --no-print-directory
 CMAKE_ARGS ?=
 SHARED     ?= ../shared/data
 

@@ -32,6 +32,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -50,7 +51,10 @@ class Fixed {
 
   constexpr Fixed() = default;
   // Implicit from arithmetic types so that Eigen's Scalar(0), Scalar(1) and literals work.
-  constexpr Fixed(int v) : raw_(saturate(static_cast<Wide>(v) * (Wide{1} << FracBits))) {}
+  // Any integer type (int32_t is `long` on arm-none-eabi, `int` on Linux). Values beyond +-2^31
+  // saturate before the shift.
+  template <typename I, std::enable_if_t<std::is_integral_v<I>, int> = 0>
+  constexpr Fixed(I v) : raw_(from_integer(static_cast<long long>(v))) {}
   constexpr Fixed(double v) : raw_(from_double(v)) {}
   constexpr Fixed(float v) : raw_(from_double(static_cast<double>(v))) {}
 
@@ -141,6 +145,12 @@ class Fixed {
 
  private:
   static constexpr Wide round_shift(Wide v, int s) { return (v + (Wide{1} << (s - 1))) >> s; }
+  static constexpr Raw from_integer(long long v) {
+    const long long lim = Wide{1} << (31 - FracBits);
+    if (v >= lim) return kRawMax;
+    if (v < -lim) return kRawMin;
+    return saturate(static_cast<Wide>(v) * (Wide{1} << FracBits));
+  }
   static constexpr Raw from_double(double v) {
     if (!(v == v)) return 0;  // NaN
     const double scaled = v * static_cast<double>(Wide{1} << FracBits);

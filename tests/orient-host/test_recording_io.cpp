@@ -1,0 +1,237 @@
+// Recording I/O: CSV and .mat readers, their errors, resampling; the BROAD error measure.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <tuple>
+
+#include <matio.h>
+
+#include "io/imu_recording.hpp"
+#include "io/json.hpp"
+#include "orient/broad_error.hpp"
+#include "orient/run_orientation.hpp"
+
+namespace {
+
+using namespace bracelet::hostsim;
+
+std::string temp_path(const std::string& name) {
+  return std::string(::testing::TempDir()) + "/" + name;
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+}
+
+TEST(CsvRecording, ReadsSamplesAndRate) {
+  const std::string p = temp_path("ok.csv");
+  write_file(p,
+             "t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n"
+             "0.00,0,0,0,0,0,9.8,0,20,-40\n"
+             "0.01,0.1,0,0,0,0,9.8,0,20,-40\n"
+             "0.02,0.1,0,0,0,0,9.8,nan,20,-40\n");
+  ImuRecording r;
+  std::string err;
+  ASSERT_TRUE(load_imu_recording(p, r, err)) << err;
+  EXPECT_EQ(r.size(), 3u);
+  EXPECT_NEAR(r.rate_hz, 100.0, 1e-9);
+  EXPECT_EQ(r.nonfinite_mag, 1u);
+  EXPECT_FALSE(r.has_reference());
+}
+
+TEST(CsvRecording, ErrorsNameFileLineAndColumn) {
+  ImuRecording r;
+  std::string err;
+  const std::string p1 = temp_path("missing.csv");
+  write_file(p1, "t_s,gx,gy,gz,ax,ay,az,mx,my\n0,0,0,0,0,0,0,0,0\n");
+  EXPECT_FALSE(load_imu_recording(p1, r, err));
+  EXPECT_NE(err.find("missing.csv:1: missing column 'mz'"), std::string::npos) << err;
+
+  const std::string p2 = temp_path("bad.csv");
+  write_file(
+      p2,
+      "t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0,20,-40\n0.01,0,x1,0,0,0,9.8,0,20,-40\n");
+  EXPECT_FALSE(load_imu_recording(p2, r, err));
+  EXPECT_NE(err.find("bad.csv:3: column 'gy': 'x1' is not a number"), std::string::npos) << err;
+
+  const std::string p3 = temp_path("short.csv");
+  write_file(p3, "t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0,20,-40\n0.01,0,0\n");
+  EXPECT_FALSE(load_imu_recording(p3, r, err));
+  EXPECT_NE(err.find("short.csv:3: 3 fields"), std::string::npos) << err;
+
+  const std::string p4 = temp_path("time.csv");
+  write_file(
+      p4,
+      "t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n0.01,0,0,0,0,0,9.8,0,20,-40\n0.01,0,0,0,0,0,9.8,0,20,-40\n");
+  EXPECT_FALSE(load_imu_recording(p4, r, err));
+  EXPECT_NE(err.find("time.csv:3: t_s does not increase"), std::string::npos) << err;
+
+  EXPECT_FALSE(load_imu_recording(temp_path("nope.csv"), r, err));
+  EXPECT_NE(err.find("nope.csv: cannot open"), std::string::npos) << err;
+  EXPECT_FALSE(load_imu_recording(temp_path("x.txt"), r, err));
+  EXPECT_NE(err.find("unknown input type"), std::string::npos) << err;
+}
+
+ImuRecording small_recording() {
+  ImuRecording r;
+  r.name = "small";
+  r.rate_hz = 100;
+  for (int i = 0; i < 50; ++i) {
+    r.t_s.push_back(i * 0.01);
+    r.gyr_rad_s.emplace_back(0.01 * i, 0, 0);
+    r.acc_m_s2.emplace_back(0, 0, 9.81);
+    r.mag_uT.emplace_back(0, 20, -40);
+    r.ref_q_nav_body.emplace_back(1, 0, 0, 0);
+    r.movement.push_back(i >= 10);
+  }
+  return r;
+}
+
+TEST(MatRecording, RoundTripsThroughWriteAndRead) {
+  const ImuRecording w = small_recording();
+  const std::string p = temp_path("rt.mat");
+  std::string err;
+  ASSERT_TRUE(write_broad_mat(p, w, err)) << err;
+  ImuRecording r;
+  ASSERT_TRUE(load_imu_recording(p, r, err)) << err;
+  ASSERT_EQ(r.size(), w.size());
+  EXPECT_EQ(r.rate_hz, 100.0);
+  EXPECT_EQ(r.gyr_rad_s[20], w.gyr_rad_s[20]);
+  EXPECT_EQ(r.movement, w.movement);
+  EXPECT_EQ(r.name, "rt");
+}
+
+// Writes a .mat with the given double fields (name, rows, cols), all zeros but sampling_rate.
+void write_mat(const std::string& path,
+               const std::vector<std::tuple<const char*, size_t, size_t>>& f) {
+  mat_t* m = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(m, nullptr);
+  for (const auto& [name, rows, cols] : f) {
+    std::vector<double> data(rows * cols, std::string(name) == "sampling_rate" ? 100.0 : 0.0);
+    size_t dims[2] = {rows, cols};
+    matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data.data(), 0);
+    Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  Mat_Close(m);
+}
+
+TEST(MatRecording, MissingFieldAndWrongShapeAreNamed) {
+  ImuRecording r;
+  std::string err;
+  const std::string p1 = temp_path("noacc.mat");
+  write_mat(p1, {{"imu_gyr", 10, 3}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
+  EXPECT_FALSE(load_imu_recording(p1, r, err));
+  EXPECT_NE(err.find("noacc.mat: missing field 'imu_acc'"), std::string::npos) << err;
+
+  const std::string p2 = temp_path("shape.mat");
+  write_mat(p2,
+            {{"imu_gyr", 10, 3}, {"imu_acc", 10, 2}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
+  EXPECT_FALSE(load_imu_recording(p2, r, err));
+  EXPECT_NE(err.find("shape.mat: field 'imu_acc' has shape 10 x 2, expected 10 x 3"),
+            std::string::npos)
+      << err;
+
+  const std::string p3 = temp_path("quat.mat");
+  write_mat(p3, {{"imu_gyr", 10, 3},
+                 {"imu_acc", 10, 3},
+                 {"imu_mag", 10, 3},
+                 {"sampling_rate", 1, 1},
+                 {"opt_quat", 9, 4}});
+  EXPECT_FALSE(load_imu_recording(p3, r, err));
+  EXPECT_NE(err.find("field 'opt_quat' has shape 9 x 4, expected 10 x 4"), std::string::npos)
+      << err;
+
+  EXPECT_FALSE(load_imu_recording(temp_path("absent.mat"), r, err));
+  EXPECT_NE(err.find("absent.mat: cannot open"), std::string::npos) << err;
+  const std::string bogus = temp_path("bogus.mat");
+  write_file(bogus, "this is not a MATLAB file");
+  EXPECT_FALSE(load_imu_recording(bogus, r, err));
+  EXPECT_NE(err.find("bogus.mat"), std::string::npos) << err;
+}
+
+TEST(Resample, KeepsConstantSignalsAndLength) {
+  ImuRecording in;
+  in.rate_hz = 285.714;
+  for (int i = 0; i < 2858; ++i) {
+    in.t_s.push_back(i / in.rate_hz);
+    in.gyr_rad_s.emplace_back(0.5, -0.25, 0.125);
+    in.acc_m_s2.emplace_back(0, 0, 9.81);
+    in.mag_uT.emplace_back(0, 20, -40);
+  }
+  const ImuRecording out = resample(in, 100.0);
+  EXPECT_EQ(out.rate_hz, 100.0);
+  EXPECT_EQ(out.size(), 1000u);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    EXPECT_NEAR((out.gyr_rad_s[i] - Eigen::Vector3d(0.5, -0.25, 0.125)).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(out.t_s[i], static_cast<double>(i) * 0.01, 1e-12);
+  }
+}
+
+TEST(BroadError, SplitsHeadingAndInclination) {
+  // Estimate rotated from the reference by 10 deg about the earth z axis: pure heading error.
+  const double a = 10 * M_PI / 180;
+  const Eigen::Vector4d ref(1, 0, 0, 0);
+  const Eigen::Vector4d yaw(std::cos(a / 2), 0, 0, std::sin(a / 2));
+  const Eigen::Vector4d tilt(std::cos(a / 2), std::sin(a / 2), 0, 0);
+  double t, h, i;
+  orientation_error_rad(yaw, ref, t, h, i);
+  EXPECT_NEAR(t, a, 1e-12);
+  EXPECT_NEAR(h, a, 1e-12);
+  EXPECT_NEAR(i, 0, 1e-7);
+  orientation_error_rad(tilt, ref, t, h, i);
+  EXPECT_NEAR(t, a, 1e-12);
+  EXPECT_NEAR(h, 0, 1e-12);
+  EXPECT_NEAR(i, a, 1e-12);
+  orientation_error_rad(-yaw, ref, t, h, i);  // sign of a quaternion does not matter
+  EXPECT_NEAR(t, a, 1e-12);
+}
+
+TEST(BroadError, RmseUsesMovementAndSkipsNanReference) {
+  ImuRecording r = small_recording();
+  r.ref_q_nav_body[15] = Eigen::Vector4d::Constant(NAN);
+  const double a = 2 * M_PI / 180;
+  std::vector<Eigen::Vector4d> est(r.size(),
+                                   Eigen::Vector4d(std::cos(a / 2), 0, 0, std::sin(a / 2)));
+  for (int k = 0; k < 10; ++k) est[k] = Eigen::Vector4d(0, 1, 0, 0);  // not in motion: ignored
+  const OrientationError e = broad_rmse(est, r);
+  EXPECT_EQ(e.samples, 39u);
+  EXPECT_NEAR(e.total_deg, 2.0, 1e-9);
+}
+
+TEST(RunOrientation, InitialisesFromFirstUsableSampleAndSkipsNonFinite) {
+  ImuRecording r = small_recording();
+  r.acc_m_s2[0] = Eigen::Vector3d::Zero();  // unusable: initialisation moves to sample 1
+  r.gyr_rad_s[5] = Eigen::Vector3d(NAN, 0, 0);
+  for (ScalarKind s : {ScalarKind::kDouble, ScalarKind::kFloat, ScalarKind::kFixed}) {
+    OrientOptions o;
+    o.scalar = s;
+    const OrientResult res = run_orientation(r, o);
+    ASSERT_TRUE(res.initialised);
+    EXPECT_EQ(res.init_sample, 1u);
+    EXPECT_EQ(res.skipped_gyr, 1u) << to_string(s);
+    for (const auto& q : res.q_nav_body) EXPECT_TRUE(q.allFinite());
+  }
+}
+
+TEST(Json, ParsesAndReportsLineAndColumn) {
+  Json j;
+  std::string err;
+  ASSERT_TRUE(Json::parse(R"({"a": [1, 2.5, "x"], "b": {"c": true, "d": null}})", "t", j, err))
+      << err;
+  EXPECT_EQ(j.find("a")->items().size(), 3u);
+  EXPECT_EQ(j.find("a")->items()[1].as_number(), 2.5);
+  EXPECT_TRUE(j.find("b")->find("c")->as_bool());
+  EXPECT_FALSE(Json::parse("{\n  \"a\": [1,\n  2,,]\n}", "f.json", j, err));
+  EXPECT_EQ(err.rfind("f.json:3:5:", 0), 0u) << err;
+  Json o = Json::object();
+  o.set("k", Json::number(1.5));
+  o.set("s", Json::string("a\"b"));
+  EXPECT_EQ(o.dump(), R"({"k":1.5,"s":"a\"b"})");
+}
+
+}  // namespace
