@@ -205,16 +205,14 @@ class Madgwick {
     if (!all_finite(gyr_rad_s)) {
       flags |= kMadgwickGyrSkipped;
       q_new = q - step * dt;
-    } else if (params_.integration == Integration::kEuler) {
-      q_new = q + (quat_rate(q, gyr_rad_s) - step) * dt;  // eq. 7, 20
     } else {
-      const Vec3<T> w_prev = state_.has_prev_gyr ? state_.gyr_prev_rad_s : gyr_rad_s;
-      const Vec3<T> w_mid = (w_prev + gyr_rad_s) * T(0.5);
-      q_new = rk4_step(q, w_prev, w_mid, gyr_rad_s, dt) - step * dt;  // eq. 8, 21, Algorithm 1
-      state_.gyr_prev_rad_s = gyr_rad_s;
-      state_.has_prev_gyr = true;
-    }
-    if (params_.integration == Integration::kEuler && all_finite(gyr_rad_s)) {
+      if (params_.integration == Integration::kEuler) {
+        q_new = q + (quat_rate(q, gyr_rad_s) - step) * dt;  // eq. 7, 20
+      } else {
+        const Vec3<T> w_prev = state_.has_prev_gyr ? state_.gyr_prev_rad_s : gyr_rad_s;
+        const Vec3<T> w_mid = (w_prev + gyr_rad_s) * T(0.5);
+        q_new = rk4_step(q, w_prev, w_mid, gyr_rad_s, dt) - step * dt;  // eq. 8, 21, Algorithm 1
+      }
       state_.gyr_prev_rad_s = gyr_rad_s;
       state_.has_prev_gyr = true;
     }

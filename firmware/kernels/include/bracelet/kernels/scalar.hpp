@@ -75,7 +75,13 @@ inline bool normalize_into(const Eigen::MatrixBase<Derived>& v, Out& out) {
   if (!all_finite(v)) return false;
   const T n = norm(v);
   if (!(n > T(0)) || !is_finite(n)) return false;
-  out = v / n;
+  if constexpr (fx::is_fixed_v<T>) {
+    // One 64-bit division instead of one per element; all elements share the reciprocal, so the
+    // direction is kept and only the length carries its rounding (relative 1e-5 at |v| = 10).
+    out = v * (T(1) / n);
+  } else {
+    out = v / n;
+  }
   return true;
 }
 
