@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "bracelet/app/imu_node.hpp"
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "devices/mpu9250_bench.hpp"
 #include "trace/recording.hpp"
@@ -368,6 +369,82 @@ TEST(Mpu9250Model, AkModeChangeNeedsPowerDownAndFuseRomNeedsItsMode) {
   const std::uint8_t nobypass[2] = {mpu::reg::kIntPinCfg, 0x00};
   ASSERT_EQ(m.i2c_write(0x68, nobypass, 2), hal::Status::kOk);
   EXPECT_EQ(m.i2c_write_read(0x0C, &asa, 1, out, 1), hal::Status::kNack);
+}
+
+// ---- The node loop counts faults and recovers ---------------------------------------------------
+
+TEST(ImuNode, CountsMissedDataReadyAndStillUsesTheSample) {
+  Mpu9250Bench b;
+  b.set_samples(samples(20), 100.0);
+  b.drop_edge = {5, 9, 14, 15};
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuNode<float> node(d, b.gpio(), b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  int samples_seen = 0;
+  while (node.tick() != app::TickResult::kStopped) {
+    if (node.counters().samples > static_cast<unsigned>(samples_seen)) ++samples_seen;
+  }
+  // 5 and 9: the poll after the timeout finds the sample. 14 and 15 in a row: the poll finds 14,
+  // the next wait sees the edge of 16, so 15 is lost (overwritten, as on the chip).
+  EXPECT_EQ(node.counters().missed_data_ready, 3u);
+  EXPECT_EQ(node.counters().samples, 19u);
+  EXPECT_EQ(samples_seen, 19);
+  EXPECT_TRUE(node.orientation_initialised());
+  EXPECT_NEAR(node.q_nav_body().norm(), 1.0f, 1e-5f);
+}
+
+TEST(ImuNode, ReinitialisesAfterAChipResetOrStuckData) {
+  Mpu9250Bench b;
+  b.set_samples(samples(200), 100.0);
+  mpu::Config cfg;
+  cfg.stuck_after_reads = 3;
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock(), cfg);
+  app::ImuNodeParams np;
+  np.recover_after_failed_ticks = 4;
+  app::ImuNode<double> node(d, b.gpio(), b.clock(), np);
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  for (int k = 0; k < 10; ++k) ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  b.model().power_on_reset();  // no more data-ready edges; reads say no new data
+  int k = 0;
+  while (node.counters().recoveries == 0 && k++ < 20) node.tick();
+  EXPECT_EQ(node.counters().recoveries, 1u);
+  EXPECT_GE(node.counters().missed_data_ready, 4u);
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);  // edges are back after the re-init
+  b.model().faults().stuck = true;
+  k = 0;
+  while (node.counters().recoveries == 1 && k++ < 20) node.tick();
+  EXPECT_EQ(node.counters().recoveries, 2u);
+  EXPECT_GE(node.counters().stuck, 4u);
+  b.model().faults().stuck = false;
+  node.tick();
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+}
+
+TEST(ImuNode, FaultStatusesAreCountedApart) {
+  Mpu9250Bench b;
+  b.set_samples(samples(50), 100.0);
+  mpu::Mpu9250 d(b.i2c(), mpu::kMpuI2cAddr, b.clock());
+  app::ImuNode<float> node(d, b.gpio(), b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  b.model().faults().saturate = true;
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  b.model().faults().saturate = false;
+  b.model().faults().mag_overflow = true;
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  b.model().faults().mag_overflow = false;
+  b.model().faults().nack = true;
+  EXPECT_EQ(node.tick(), app::TickResult::kNoSample);
+  b.model().faults().nack = false;
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  const auto& c = node.counters();
+  EXPECT_EQ(c.saturated, 1u);
+  EXPECT_EQ(c.mag_overflow, 1u);
+  EXPECT_EQ(c.bus_faults, 1u);
+  EXPECT_EQ(c.samples, 4u);
 }
 
 }  // namespace

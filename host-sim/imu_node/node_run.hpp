@@ -1,0 +1,57 @@
+// The node's IMU loop (firmware/app ImuNode) on the PC: recorded against the virtual MPU-9250 fed
+// with a recording, or replayed from a trace. Used by `host-sim record-broad`, `host-sim replay`
+// and `host-sim eval-replay`, and by the replay tests.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bracelet/app/imu_node.hpp"
+#include "io/imu_recording.hpp"
+#include "orient/run_orientation.hpp"
+#include "trace/trace.hpp"
+
+namespace bracelet::hostsim {
+
+enum class NodeBus : std::uint8_t { kSpi, kI2c };
+
+struct NodeRecordOptions {
+  NodeBus bus = NodeBus::kSpi;
+  /// Scalar of the orientation loop while recording (the trace does not depend on it).
+  ScalarKind scalar = ScalarKind::kFloat;
+  std::string producer;  ///< header "producer" text
+};
+
+struct NodeRunResult {
+  std::vector<double> t_s;                  ///< sample time from the first tick [s]
+  std::vector<Eigen::Vector4d> q_nav_body;  ///< orientation after each sample tick
+  app::ImuNodeCounters counters;
+  std::size_t ticks_without_sample = 0;
+};
+
+/// Feeds `rec` (already at 100 Hz) through the virtual MPU-9250 with the driver and the node loop
+/// running, recording every HAL call. The trace header names the producer, the device model and
+/// its settings, and the feed. False with `error` set on failure (the driver could not init, the
+/// model threw, the recording's rate is not 100 Hz).
+bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::Trace& out,
+                 NodeRunResult& result, std::string& error);
+
+/// Replays a trace through the same driver and loop. The bus and wiring (spi cs / i2c address, INT
+/// line) come from the trace's `device mpu9250` header line. False with `error` set when the replay
+/// diverged, ran past the end, or left records over (the message names the trace line).
+bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind scalar,
+                 NodeRunResult& result, std::string& error);
+
+/// One orientation per sample of a 100 Hz recording of `n` samples from a run's (t_s, q): sample k
+/// takes the output at t_s = k / 100; samples before the first output take the first one, gaps take
+/// the previous one.
+std::vector<Eigen::Vector4d> per_sample(const NodeRunResult& r, std::size_t n, double rate_hz);
+
+/// Writes `t_s,qw,qx,qy,qz` (header line, one row per sample tick).
+bool write_quaternion_csv(const std::string& path, const NodeRunResult& r, std::string& error);
+
+}  // namespace bracelet::hostsim

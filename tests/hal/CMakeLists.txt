@@ -1,0 +1,6 @@
+if(TARGET bracelet_hal_linux)
+  bracelet_add_test(test_hal_linux SOURCES test_hal_linux.cpp LIBS bracelet_hal_linux)
+endif()
+if(TARGET bracelet_hal_usb)
+  bracelet_add_test(test_hal_usb SOURCES test_hal_usb.cpp LIBS bracelet_hal_usb)
+endif()

@@ -1,0 +1,1 @@
+bracelet_add_test(test_replay SOURCES test_replay.cpp LIBS bracelet_hostsim)
