@@ -8,5 +8,7 @@ namespace bracelet::hostsim {
 int cmd_orient(int argc, char** argv);
 int cmd_eval_broad(int argc, char** argv);
 int cmd_synth_orient(int argc, char** argv);
+int cmd_simulate(int argc, char** argv);
+int cmd_eval_arm(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

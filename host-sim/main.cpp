@@ -23,6 +23,9 @@ const Command kCommands[] = {
      "eval-broad [DIR] [--json OUT.json] [--beta-grid B1,B2,...] [--scalars double,float,fixed]"},
     {"synth-orient", cmd_synth_orient,
      "synth-orient --out DIR [--seconds S] [--rate HZ] [--seed N]"},
+    {"simulate", cmd_simulate, "simulate --motion 1|2|3 --profile paper [--seed N] --out DIR"},
+    {"eval-arm", cmd_eval_arm,
+     "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb [--init-from-reference]"},
 };
 
 void print_usage(std::FILE* f) {

@@ -1,0 +1,61 @@
+// Sensor-level recordings (issue 5, "Sensor-level recordings as input"): one folder with
+//   anchors.csv          id,x_m,y_m,z_m                 (ids 1..4, anchor frame = navigation frame,
+//   ENU) arm.json             shoulder_nominal_m [x,y,z], upper_arm_length_m, forearm_length_m,
+//                        units.{upper_arm,forearm}.{offset_m,tag_offset_m}   (other keys ignored)
+//   imu_upper_arm.csv    t_s,gx,gy,gz,ax,ay,az,mx,my,mz  (rad/s, m/s^2 specific force, uT; sensor
+//   frame) imu_forearm.csv      same uwb_upper_arm.csv    t_s,anchor,range_m              (time
+//   order) uwb_forearm.csv      same reference.csv        optional: t_s, ua_x..ua_z, ua_qw..ua_qz,
+//   fa_x..fa_z, fa_qw..fa_qz, [more ignored]
+// The reader checks every row and names file:line and column on the first problem.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bracelet/kernels/arm_model.hpp"
+#include "io/json.hpp"
+
+namespace bracelet::hostsim {
+
+struct RecAnchor {
+  int id = 0;
+  Eigen::Vector3d p_nav_m = Eigen::Vector3d::Zero();
+};
+
+struct RecImuRow {
+  double t_s = 0;
+  Eigen::Vector3d gyr_rad_s, acc_m_s2, mag_uT;
+};
+
+struct RecRangeRow {
+  double t_s = 0;
+  int anchor = 0;  ///< anchor id (1..4)
+  double range_m = 0;
+};
+
+struct RecRefRow {
+  double t_s = 0;
+  Eigen::Vector3d p_ua_m, p_fa_m;      ///< unit positions, navigation frame
+  Eigen::Vector4d q_nav_ua, q_nav_fa;  ///< unit orientations, scalar first
+};
+
+struct Recording {
+  std::vector<RecAnchor> anchors;
+  kernels::ArmParams<double> arm;  ///< shoulder_nav_m = shoulder_nominal_m
+  std::vector<RecImuRow> imu_ua, imu_fa;
+  std::vector<RecRangeRow> uwb_ua, uwb_fa;
+  std::vector<RecRefRow> reference;  ///< empty without reference.csv
+  /// Extra arm.json members (the simulator writes profile, seed, motion, settings); an object or
+  /// null.
+  Json arm_extra;
+};
+
+/// Writes the folder (created if missing). False with `error` set on failure.
+bool write_recording(const std::string& dir, const Recording& rec, std::string& error);
+
+/// Reads the folder. False with `error` naming file:line and what is wrong.
+bool read_recording(const std::string& dir, Recording& rec, std::string& error);
+
+}  // namespace bracelet::hostsim
