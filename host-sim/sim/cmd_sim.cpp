@@ -87,7 +87,8 @@ int cmd_simulate(int argc, char** argv) {
 int cmd_eval_arm(int argc, char** argv) {
   const char* usage =
       "usage: host-sim eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb\n"
-      "       [--init-from-reference] [--uwb-solver ekf|lsq] [--still S] [--beta B]\n"
+      "       [--init-from-reference] [--uwb-solver ekf|lsq] [--still S] [--beta B] [--fixes "
+      "LIST]\n"
       "Runs one arm method at kernel level on a recording folder and prints the per-axis position\n"
       "RMSE (cm) of both units against reference.csv. --uwb-solver lsq: own minimal "
       "multilateration\n"
@@ -108,6 +109,13 @@ int cmd_eval_arm(int argc, char** argv) {
         return 2;
       }
       have_method = true;
+    } else if (a == "--fixes" && has) {
+      std::string err;
+      if (!sim::parse_fixes(argv[++i], opt.fixes, err)) {
+        std::fprintf(stderr, "eval-arm: --fixes: %s\n", err.c_str());
+        return 2;
+      }
+      opt.fixes_override = true;
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
     } else if (a == "--uwb-solver" && has) {

@@ -19,6 +19,38 @@ namespace bracelet::hostsim::sim {
 namespace k = kernels;
 using V3 = Eigen::Vector3d;
 
+bool parse_fixes(const std::string& list, k::ImuUwbFixes& fixes, std::string& error) {
+  fixes = k::ImuUwbFixes::paper();
+  if (list == "none") return true;
+  if (list == "all") {
+    fixes = k::ImuUwbFixes::corrected();
+    return true;
+  }
+  std::size_t a = 0;
+  while (a <= list.size()) {
+    const std::size_t b = std::min(list.find(',', a), list.size());
+    const std::string name = list.substr(a, b - a);
+    if (name == "rotate_about_shoulder") {
+      fixes.rotate_about_shoulder = true;
+    } else if (name == "forearm_through_elbow") {
+      fixes.forearm_through_elbow = true;
+    } else if (name == "true_jacobian") {
+      fixes.true_jacobian = true;
+    } else if (name == "position_process_noise") {
+      fixes.position_process_noise = true;
+    } else if (name == "full_rank_p0") {
+      fixes.full_rank_p0 = true;
+    } else if (name == "tag_lever_arm") {
+      fixes.tag_lever_arm = true;
+    } else {
+      error = "unknown fix '" + name + "'";
+      return false;
+    }
+    a = b + 1;
+  }
+  return true;
+}
+
 bool uwb_ekf_available() {
   return BRACELET_HAVE_UWB_EKF != 0;
 }
@@ -263,6 +295,7 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
   prm.gyr_bias_fa_rad_s = bias_fa;
   prm.fixes =
       opt.method == ArmMethod::kImuUwb ? k::ImuUwbFixes::paper() : k::ImuUwbFixes::corrected();
+  if (opt.fixes_override) prm.fixes = opt.fixes;
   k::ImuUwbArm<double> f(arm, prm);
   f.reset(p_ua, q_ua, p_fa, q_fa);
   std::size_t ju = 0, jf = 0;

@@ -9,11 +9,16 @@
 
 #include <Eigen/Core>
 
+#include "bracelet/kernels/imu_uwb.hpp"
 #include "sim/recording.hpp"
 
 namespace bracelet::hostsim::sim {
 
 enum class ArmMethod { kImuEuler, kImuRk4, kImuUwb, kImuUwbCorrected, kUwb };
+
+/// "none", "all" or a comma list of rotate_about_shoulder, forearm_through_elbow, true_jacobian,
+/// position_process_noise, full_rank_p0, tag_lever_arm. False (error set) for an unknown name.
+bool parse_fixes(const std::string& list, kernels::ImuUwbFixes& fixes, std::string& error);
 
 /// True when kernels/uwb_ekf.hpp was there at build time; otherwise UwbSolver::kPaperEkf falls back
 /// to kLsq (own minimal multilateration).
@@ -40,6 +45,10 @@ struct EvalOptions {
   /// Madgwick beta [rad/s] for every IMU method (kernel default when < 0).
   double beta_rad_s = -1.0;
   UwbSolver uwb_solver = UwbSolver::kPaperEkf;
+  /// imu_uwb / imu_uwb_corrected with exactly these fixes instead of the method's own set (for the
+  /// fix-by-fix analysis); see parse_fixes().
+  bool fixes_override = false;
+  kernels::ImuUwbFixes fixes{};
   /// A DS-TWR round: ranges within this time of the round's first range [s].
   double round_window_s = 0.05;
 };

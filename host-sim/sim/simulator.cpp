@@ -123,6 +123,11 @@ class World {
                                               0.3 * std::sin(2 * M_PI * 0.31 * t + 2.0));
     Q4 q_seg[2];
     joint_orientations(motion_angles(m_, t), q_seg[0], q_seg[1]);
+    if (p_.options.shoulder_girdle_m_per_rad > 0) {
+      const V3 humerus = k::quat_rotate<double>(q_seg[0], V3(0, 0, -1));
+      const double elevation = std::acos(std::clamp(-humerus.z(), -1.0, 1.0));
+      s.shoulder += p_.options.shoulder_girdle_m_per_rad * elevation * V3(0, 0.3, 1.0).normalized();
+    }
     s.elbow = s.shoulder + k::quat_rotate<double>(q_seg[0], V3(0, 0, -arm.upper_arm_length_m));
     const double e = envelope(t);
     for (int i = 0; i < 2; ++i) {
@@ -229,6 +234,7 @@ bool profile_by_name(const std::string& name, SimProfile& out) {
     out.options.soft_tissue_m = 0.005;
     out.options.soft_tissue_deg = 1.0;
     out.options.shoulder_sway_m = 0.02;
+    out.options.shoulder_girdle_m_per_rad = 0.05;
     return true;
   }
   if (name == "ideal") {

@@ -60,12 +60,16 @@ struct UwbErrors {
 };
 
 struct SimOptions {
-  double mounting_error_sigma_deg =
-      0;                        ///< sensor-to-segment misalignment, per axis N(0, sigma^2) [deg]
+  /// Sensor-to-segment misalignment, per axis N(0, sigma^2) [deg].
+  double mounting_error_sigma_deg = 0;
   double soft_tissue_m = 0;     ///< soft-tissue displacement amplitude of each unit [m]
   double soft_tissue_hz = 2.0;  ///< ... its frequency [Hz] (choice: wobbling-mass ~2-8 Hz)
   double soft_tissue_deg = 0;   ///< soft-tissue rotation amplitude [deg]
   double shoulder_sway_m = 0;   ///< shoulder sway amplitude [m] (slow, 0.1-0.3 Hz)
+  /// Shoulder-girdle motion: the glenohumeral centre moves up (and 0.3 of that forward) by this
+  /// much per radian of arm elevation [m/rad] (choice, of the order of the scapulohumeral rhythm's
+  /// several cm at 90 deg elevation). The rigid model's fixed shoulder does not know it.
+  double shoulder_girdle_m_per_rad = 0;
 };
 
 struct SimProfile {
@@ -84,8 +88,8 @@ struct SimProfile {
 
 /// The `paper` profile (see METHODS.md "Simulation" for every value and its source).
 SimProfile paper_profile();
-/// Looks a profile up by name ("paper", "paper-real": paper plus mounting error, soft tissue and
-/// shoulder sway, "ideal": no sensor errors). False for an unknown name.
+/// Looks a profile up by name ("paper", "paper-real": paper plus mounting error, soft tissue,
+/// shoulder-girdle motion and shoulder sway, "ideal": no sensor errors). False for an unknown name.
 bool profile_by_name(const std::string& name, SimProfile& out);
 
 /// Simulates one trial. The recording holds the anchors, arm, IMU, UWB and the reference (unit

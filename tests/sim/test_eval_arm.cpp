@@ -91,3 +91,16 @@ TEST(EvalArm, RejectsMismatchedInput) {
   o.init_from_reference = true;
   EXPECT_FALSE(sim::run_arm_method(rec2, o, est, err));
 }
+
+TEST(EvalArm, ParseFixes) {
+  bracelet::kernels::ImuUwbFixes f;
+  std::string err;
+  ASSERT_TRUE(sim::parse_fixes("rotate_about_shoulder,tag_lever_arm", f, err));
+  EXPECT_TRUE(f.rotate_about_shoulder && f.tag_lever_arm);
+  EXPECT_FALSE(f.forearm_through_elbow || f.true_jacobian || f.position_process_noise ||
+               f.full_rank_p0);
+  ASSERT_TRUE(sim::parse_fixes("all", f, err));
+  EXPECT_TRUE(f.full_rank_p0 && f.true_jacobian);
+  EXPECT_FALSE(sim::parse_fixes("rotate_about_shoulder,bogus", f, err));
+  EXPECT_NE(err.find("bogus"), std::string::npos);
+}

@@ -155,3 +155,17 @@ TEST(SimSensors, OptionsMoveTheUnitsOffTheRigidModel) {
   EXPECT_LT(dev_i, 1e-12);
   EXPECT_GT(dev_r, 0.005);
 }
+
+TEST(SimSensors, ShoulderGirdleRaisesTheShoulderWithElevation) {
+  sim::SimProfile rigid = short_profile("ideal", 10.0);
+  sim::SimProfile girdle = rigid;
+  girdle.options.shoulder_girdle_m_per_rad = 0.05;
+  const auto a = sim::simulate(rigid, 1, 1), b = sim::simulate(girdle, 1, 1);
+  // Still (no elevation): identical; in motion the upper-arm unit is higher by up to ~5 cm.
+  EXPECT_NEAR((a.reference[100].p_ua_m - b.reference[100].p_ua_m).norm(), 0.0, 1e-12);
+  double max_dz = 0;
+  for (std::size_t i = 0; i < a.reference.size(); ++i)
+    max_dz = std::max(max_dz, b.reference[i].p_ua_m.z() - a.reference[i].p_ua_m.z());
+  EXPECT_GT(max_dz, 0.03);
+  EXPECT_LT(max_dz, 0.07);
+}
