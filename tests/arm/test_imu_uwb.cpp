@@ -214,13 +214,18 @@ TEST(ImuUwbScalar, FloatStaysNearDouble) {
 }
 
 TEST(ImuUwbScalar, FixedPointBuildsAndRunsButLosesTheQuaternionProcessNoise) {
-  // Q11.20 compiles and runs the filter; its limit, stated here: one tick of quaternion process
+  // Q11.20 compiles and runs the filter; its limits, stated here: one tick of quaternion process
   // noise
-  // ((dt/2) sigma_G)^2 = 2.5e-9 is below the 9.5e-7 resolution, so it rounds to zero.
+  // ((dt/2) sigma_G)^2 = 2.5e-9 is below the 9.5e-7 resolution, so it rounds to zero; over 0.5 s
+  // the unit positions stay within 2 mm of double (measured 0.7 mm; they part by ~1.4 cm after 2 s
+  // and ~10 cm after 10 s, see host-sim/sim/METHODS.md "Scalars").
   using Fx = bracelet::fx::fixed_t;
-  V u, f;
+  V u, f, ud, fd;
   run_arm<Fx>(50, k::ImuUwbFixes::corrected(), u, f);
+  run_arm<double>(50, k::ImuUwbFixes::corrected(), ud, fd);
   EXPECT_TRUE(u.allFinite() && f.allFinite());
+  EXPECT_LT((u - ud).norm(), 2e-3);
+  EXPECT_LT((f - fd).norm(), 2e-3);
   const Fx step = Fx(0.005) * Fx(0.01);
   EXPECT_EQ((step * step).raw(), 0);
 }
