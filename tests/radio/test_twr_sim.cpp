@@ -182,6 +182,64 @@ TEST(TwrSim, BiasNlosAndNoiseShowInTheRanges) {
   EXPECT_LT(sd2, 0.1);
 }
 
+// Antenna delays are calibration data: a unit whose physical delays differ from the configured ones
+// ranges long by the mismatch; configuring its measured delays removes the bias.
+TEST(TwrSim, AntennaDelayCalibrationRemovesTheBias) {
+  std::string err;
+  auto sim = make_world(testing::WorldSpec{}, err);
+  ASSERT_TRUE(sim) << err;
+  dw1000::RangingRound r;
+  ASSERT_TRUE(sim->run_round(r));
+  const double before = r.anchors[0].range_m - true_range(*sim, 0);
+  EXPECT_NEAR(before, 0.0, 0.003);
+  // Miscalibrate anchor 1 by 100 ticks on TX and RX: 100 ticks of flight = 0.469 m.
+  dw1000::Config c = sim->driver(sim->anchor_node(0)).config();
+  c.tx_antenna_delay_ticks = static_cast<std::uint16_t>(c.tx_antenna_delay_ticks - 100);
+  c.rx_antenna_delay_ticks = static_cast<std::uint16_t>(c.rx_antenna_delay_ticks - 100);
+  ASSERT_EQ(sim->driver(sim->anchor_node(0)).configure(c), dw1000::Error::kOk);
+  ASSERT_TRUE(sim->run_round(r));
+  const double miscal = r.anchors[0].range_m - true_range(*sim, 0);
+  EXPECT_NEAR(miscal, dw1000::ticks_to_m(100.0), 0.003);
+  EXPECT_NEAR(r.anchors[1].range_m, true_range(*sim, 1), 0.003);  // other anchors unaffected
+  c.tx_antenna_delay_ticks = static_cast<std::uint16_t>(c.tx_antenna_delay_ticks + 100);
+  c.rx_antenna_delay_ticks = static_cast<std::uint16_t>(c.rx_antenna_delay_ticks + 100);
+  ASSERT_EQ(sim->driver(sim->anchor_node(0)).configure(c), dw1000::Error::kOk);
+  ASSERT_TRUE(sim->run_round(r));
+  EXPECT_NEAR(r.anchors[0].range_m, true_range(*sim, 0), 0.003);
+}
+
+TEST(TwrSim, ReplayedAndForeignFramesAreRejectedAndCounted) {
+  std::string err;
+  auto sim = make_world(testing::WorldSpec{}, err);
+  ASSERT_TRUE(sim) << err;
+  dw1000::RangingRound r;
+  ASSERT_TRUE(sim->run_round(r));
+  // While the tag waits for anchor 1's Answer (its receiver is on from ~190 us after the start, the
+  // Answer's RMARKER comes at ~650 us), a rogue sends an old Answer (exchange id 0, from round 1)
+  // and a Report out of turn.
+  auto frame = [](dw1000::MsgType t, std::uint8_t xid, std::uint8_t seq) {
+    dw1000::Message m;
+    m.mac = {seq, 0xDECA, 0x0B01, 0x0A01};
+    m.type = t;
+    m.xid = xid;
+    std::vector<std::uint8_t> b(dw1000::kMaxMacFrameLength);
+    b.resize(dw1000::encode_message(m, b.data(), b.size()));
+    return b;
+  };
+  const double t0 = sim->now();
+  sim->inject_frame(0, frame(dw1000::MsgType::kAnswer, 0, 99), t0 + 250e-6);
+  sim->inject_frame(0, frame(dw1000::MsgType::kReport, 8, 98), t0 + 400e-6);
+  ASSERT_TRUE(sim->run_round(r));
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_TRUE(r.anchors[k].valid) << k;
+    EXPECT_NEAR(r.anchors[k].range_m, true_range(*sim, k), 0.003);
+  }
+  const dw1000::TwrCounters& c = sim->tag().counters();
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(dw1000::Reject::kReplayed)], 1u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(dw1000::Reject::kUnexpected)], 1u);
+  EXPECT_EQ(c.rejected_total(), 2u);
+}
+
 TEST(TwrSim, SameSeedSameRanges) {
   WorldSpec w;
   for (auto& l : w.links) {
