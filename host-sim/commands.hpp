@@ -8,6 +8,9 @@ namespace bracelet::hostsim {
 int cmd_orient(int argc, char** argv);
 int cmd_eval_broad(int argc, char** argv);
 int cmd_synth_orient(int argc, char** argv);
+int cmd_record_broad(int argc, char** argv);
+int cmd_replay(int argc, char** argv);
+int cmd_eval_replay(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_eval_arm(int argc, char** argv);
 

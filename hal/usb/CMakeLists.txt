@@ -1,4 +1,8 @@
 # USB-to-SPI (CP2130) and USB-to-I2C (MCP2221A) bridges on libusb-1.0 (found with pkg-config).
+# A PC or a Linux SBC only (libusb needs an OS).
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  return()
+endif()
 find_package(PkgConfig)
 if(PKG_CONFIG_FOUND)
   pkg_check_modules(LIBUSB IMPORTED_TARGET libusb-1.0)
