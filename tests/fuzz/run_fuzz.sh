@@ -13,5 +13,5 @@ mkdir -p "$out/corpus"
 cp -n "$here"/corpus/twr_frame/* "$out/corpus/" 2>/dev/null || true
 clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
   -I"$root/drivers/dw1000/include" -I"$root/hal/include" \
-  "$here/fuzz_twr_frame.cpp" "$root/drivers/dw1000/frame.cpp" -o "$out/fuzz_twr_frame"
+  "$here/fuzz_twr_frame.cpp" "$root"/drivers/dw1000/*.cpp -o "$out/fuzz_twr_frame"
 "$out/fuzz_twr_frame" -max_total_time="$secs" -max_len=200 -print_final_stats=1 "$out/corpus"
