@@ -5,6 +5,8 @@
 #   make test     build + unit/integration tests, then the same suite under ASan + UBSan
 #   make bench    Google Benchmark programs (ns per kernel update)
 #   make cross    the kernels (and firmware libraries) built for aarch64-linux-gnu and arm-none-eabi
+#   make targets  every target built and checked under QEMU (aarch64 host-sim, MCU images); footprint
+#   make footprint  flash, RAM, stack depth and heap check of the MCU images (after make targets)
 #   make format   clang-format every source file in place
 
 BUILD      ?= build
@@ -14,7 +16,8 @@ MAKEFLAGS  += --no-print-directory
 CMAKE_ARGS ?=
 SHARED     ?= ../shared/data
 
-.PHONY: all setup setup-targets configure build run test test-fast test-san bench cross format clean
+.PHONY: all setup setup-targets configure build run test test-fast test-san bench cross format clean \
+        targets footprint
 
 all: build
 
@@ -56,6 +59,12 @@ cross: setup-targets
 	  -DBRACELET_WERROR=ON >/dev/null
 	@cmake --build $(BUILD)-cm4f -j$(JOBS)
 	@echo "cross: kernels built for aarch64-linux-gnu ($(BUILD)-aarch64) and Cortex-M4F ($(BUILD)-cm4f)"
+
+targets: setup-targets
+	@bash toolchain/targets.sh all $(BUILD) $(JOBS)
+
+footprint:
+	@bash toolchain/targets.sh footprint $(BUILD) $(JOBS)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' '*.h' '*.c' | xargs clang-format -i

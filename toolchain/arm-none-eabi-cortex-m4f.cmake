@@ -6,6 +6,12 @@ set(CMAKE_CXX_COMPILER arm-none-eabi-g++)
 set(CMAKE_ASM_COMPILER arm-none-eabi-gcc)
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 set(BRACELET_MCU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
+set(CMAKE_ASM_FLAGS_INIT "${BRACELET_MCU_FLAGS}")
+# -DBRACELET_STACK_USAGE=ON: per-function stack frames (.su) and call graphs (.ci) beside the
+# objects, for toolchain/footprint.py.
+if(BRACELET_STACK_USAGE)
+  string(APPEND BRACELET_MCU_FLAGS " -fstack-usage -fcallgraph-info=su")
+endif()
 set(CMAKE_C_FLAGS_INIT "${BRACELET_MCU_FLAGS} -ffunction-sections -fdata-sections")
 set(CMAKE_CXX_FLAGS_INIT
     "${BRACELET_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti")

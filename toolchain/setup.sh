@@ -22,6 +22,10 @@ target_pkgs=(
   g++-aarch64-linux-gnu
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   qemu-user-static qemu-system-arm
+  python3                # toolchain/trace_pack.py, footprint.py, compare_quat_csv.py
+  # arm64 multiarch for the aarch64 build of the `bracelet` program and host-sim (make targets).
+  # libmatio-dev:arm64 conflicts with libmatio-dev (libhdf5-dev); the runtime library suffices.
+  libgpiod-dev:arm64 libusb-1.0-0-dev:arm64 libmatio11:arm64
 )
 
 pkgs=("${host_pkgs[@]}")
@@ -48,6 +52,9 @@ if [[ $(id -u) -ne 0 ]]; then
   fi
 fi
 export DEBIAN_FRONTEND=noninteractive
+if [[ " ${missing[*]}" == *":arm64"* ]] && ! dpkg --print-foreign-architectures | grep -qx arm64; then
+  $sudo dpkg --add-architecture arm64
+fi
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 echo "setup: done"

@@ -1,0 +1,23 @@
+# The `bracelet` Linux program (Linux targets only): config parser, trace recorder and the loop
+# runner as a library (tests/targets tests them on the host), and the program, built when the
+# Linux HAL backends (hal/linux, needs libgpiod) are. hal/ is configured after firmware/, so the
+# program is defined at the end of the top-level directory.
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux" OR NOT TARGET bracelet_app)
+  return()
+endif()
+add_library(bracelet_linux_node STATIC config.cpp trace_recorder.cpp node_runner.cpp)
+target_include_directories(bracelet_linux_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(bracelet_linux_node PUBLIC bracelet_app bracelet_hal PRIVATE bracelet_warnings)
+
+# (Arguments of a deferred call are evaluated when it runs, so the folder goes through a property.)
+set_property(GLOBAL PROPERTY BRACELET_LINUX_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+function(bracelet_linux_program)
+  get_property(dir GLOBAL PROPERTY BRACELET_LINUX_DIR)
+  if(TARGET bracelet_hal_linux)
+    add_executable(bracelet ${dir}/main.cpp)
+    target_link_libraries(bracelet PRIVATE bracelet_linux_node bracelet_hal_linux bracelet_warnings)
+  else()
+    message(STATUS "firmware/linux: no Linux HAL backends (libgpiod): `bracelet` not built")
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL bracelet_linux_program)

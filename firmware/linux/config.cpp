@@ -1,0 +1,221 @@
+#include "bracelet/linux/config.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace bracelet::linux_node {
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+bool to_ulong(const std::string& v, unsigned long max, unsigned long& out) {
+  if (v.empty() || v[0] == '-' || v[0] == '+') return false;
+  errno = 0;
+  char* end = nullptr;
+  out = std::strtoul(v.c_str(), &end, 0);
+  return errno == 0 && *end == '\0' && out <= max;
+}
+
+bool to_double(const std::string& v, double& out) {
+  if (v.empty()) return false;
+  char* end = nullptr;
+  out = std::strtod(v.c_str(), &end);
+  return *end == '\0' && std::isfinite(out);
+}
+
+}  // namespace
+
+bool parse_config(const std::string& text, const std::string& source, NodeConfig& out,
+                  std::string& error) {
+  NodeConfig c;
+  std::set<std::string> seen;
+  std::set<unsigned> anchor_ids;
+  std::string section;
+  std::istringstream in(text);
+  std::string raw;
+  std::size_t line_no = 0;
+  auto at = [&](const std::string& key) {
+    return source + ":" + std::to_string(line_no) + ": " + (key.empty() ? "" : key + ": ");
+  };
+  while (std::getline(in, raw)) {
+    ++line_no;
+    const std::string ln = trim(raw);
+    if (ln.empty() || ln[0] == '#' || ln[0] == ';') continue;
+    if (ln[0] == '[') {
+      if (ln.back() != ']') {
+        error = at("") + "section header '" + ln + "' has no closing ']'";
+        return false;
+      }
+      section = trim(ln.substr(1, ln.size() - 2));
+      static const std::set<std::string> kSections = {"imu",     "gpio", "uwb",
+                                                      "anchors", "arm",  "output"};
+      if (!kSections.count(section)) {
+        error = at("") + "unknown section [" + section + "] (imu, gpio, uwb, anchors, arm, output)";
+        return false;
+      }
+      continue;
+    }
+    const auto eq = ln.find('=');
+    if (eq == std::string::npos) {
+      error = at("") + "'" + ln + "' is not 'key = value'";
+      return false;
+    }
+    const std::string k = trim(ln.substr(0, eq));
+    const std::string v = trim(ln.substr(eq + 1));
+    if (section.empty()) {
+      error = at(k) + "key before any [section]";
+      return false;
+    }
+    const std::string key = section + "." + k;
+    if (!seen.insert(key).second) {
+      error = at(key) + "given twice";
+      return false;
+    }
+    if (v.empty()) {
+      error = at(key) + "no value";
+      return false;
+    }
+    unsigned long u = 0;
+    double d = 0.0;
+    auto need_uint = [&](unsigned long max, const char* what) {
+      if (to_ulong(v, max, u)) return true;
+      error = at(key) + "'" + v + "' is not " + what;
+      return false;
+    };
+    auto need_length = [&](double& dst) {
+      if (!to_double(v, d) || !(d > 0.0 && d <= 1.0)) {
+        error = at(key) + "'" + v + "' is not a length in (0, 1] m";
+        return false;
+      }
+      dst = d;
+      return true;
+    };
+    if (key == "imu.bus") {
+      if (v == "spi")
+        c.imu_bus = ImuBus::kSpi;
+      else if (v == "i2c")
+        c.imu_bus = ImuBus::kI2c;
+      else {
+        error = at(key) + "'" + v + "' is not spi or i2c";
+        return false;
+      }
+    } else if (key == "imu.spi_device") {
+      c.imu_spi_device = v;
+    } else if (key == "imu.spi_mode") {
+      if (!need_uint(3, "an SPI mode 0..3")) return false;
+      c.imu_spi_mode = static_cast<std::uint8_t>(u);
+    } else if (key == "imu.i2c_device") {
+      c.imu_i2c_device = v;
+    } else if (key == "imu.i2c_address") {
+      if (!need_uint(0x7F, "a 7-bit I2C address (0x00-0x7f)")) return false;
+      if (u != 0x68 && u != 0x69) {
+        error = at(key) + "'" + v + "': the MPU-9250 answers at 0x68 or 0x69 only";
+        return false;
+      }
+      c.imu_i2c_address = static_cast<std::uint8_t>(u);
+    } else if (key == "gpio.chip") {
+      c.gpio_chip = v;
+    } else if (key == "gpio.imu_int" || key == "gpio.uwb_irq" || key == "gpio.uwb_reset") {
+      if (!need_uint(1023, "a GPIO line offset 0..1023")) return false;
+      if (key == "gpio.imu_int") c.imu_int_offset = static_cast<unsigned>(u);
+      if (key == "gpio.uwb_irq") c.has_uwb_irq = true, c.uwb_irq_offset = static_cast<unsigned>(u);
+      if (key == "gpio.uwb_reset") {
+        c.has_uwb_reset = true;
+        c.uwb_reset_offset = static_cast<unsigned>(u);
+      }
+    } else if (key == "uwb.spi_device") {
+      c.uwb_spi_device = v;
+    } else if (section == "anchors") {
+      if (!to_ulong(k, 65535, u) || u == 0) {
+        error = at(key) + "an anchor ID is a number 1..65535";
+        return false;
+      }
+      if (!anchor_ids.insert(static_cast<unsigned>(u)).second) {
+        error = at(key) + "anchor " + std::to_string(u) + " given twice";
+        return false;
+      }
+      if (c.anchors.size() >= NodeConfig::kMaxAnchors) {
+        error = at(key) + "more than " + std::to_string(NodeConfig::kMaxAnchors) + " anchors";
+        return false;
+      }
+      Anchor a;
+      a.id = static_cast<std::uint16_t>(u);
+      std::istringstream xyz(v);
+      std::string p[4];
+      xyz >> p[0] >> p[1] >> p[2] >> p[3];
+      for (int i = 0; i < 3; ++i) {
+        if (!to_double(p[i], a.p_nav_m[i])) {
+          error = at(key) + "'" + v + "' is not three coordinates x y z [m]";
+          return false;
+        }
+      }
+      if (!p[3].empty()) {
+        error = at(key) + "'" + v + "' has more than three coordinates";
+        return false;
+      }
+      c.anchors.push_back(a);
+    } else if (key == "arm.segment") {
+      if (v == "upper_arm")
+        c.arm_segment = ArmSegment::kUpperArm;
+      else if (v == "forearm")
+        c.arm_segment = ArmSegment::kForearm;
+      else {
+        error = at(key) + "'" + v + "' is not upper_arm or forearm";
+        return false;
+      }
+    } else if (key == "arm.upper_arm_length_m") {
+      if (!need_length(c.upper_arm_length_m)) return false;
+    } else if (key == "arm.forearm_length_m") {
+      if (!need_length(c.forearm_length_m)) return false;
+    } else if (key == "output.path") {
+      c.output_path = v;
+    } else {
+      error = at(key) + "unknown key";
+      return false;
+    }
+  }
+  auto missing = [&](const std::string& key, const char* why) {
+    error = source + ": missing key " + key + " (" + why + ")";
+    return false;
+  };
+  if (!seen.count("imu.bus")) return missing("imu.bus", "spi or i2c");
+  if (c.imu_bus == ImuBus::kSpi && c.imu_spi_device.empty()) {
+    return missing("imu.spi_device", "needed with imu.bus = spi");
+  }
+  if (c.imu_bus == ImuBus::kI2c && c.imu_i2c_device.empty()) {
+    return missing("imu.i2c_device", "needed with imu.bus = i2c");
+  }
+  if (c.gpio_chip.empty()) return missing("gpio.chip", "the gpiochip of the INT line");
+  if (!seen.count("gpio.imu_int")) return missing("gpio.imu_int", "the MPU-9250 INT line offset");
+  if (!c.anchors.empty() && c.anchors.size() < 4) {
+    error = source + ": anchors: " + std::to_string(c.anchors.size()) +
+            " given, ranging needs 4 or more (or none for an IMU-only node)";
+    return false;
+  }
+  out = c;
+  return true;
+}
+
+bool load_config(const std::string& path, NodeConfig& out, std::string& error) {
+  std::ifstream f(path);
+  if (!f) {
+    error = path + ": cannot open (" + std::strerror(errno) + ")";
+    return false;
+  }
+  std::ostringstream s;
+  s << f.rdbuf();
+  return parse_config(s.str(), path, out, error);
+}
+
+}  // namespace bracelet::linux_node

@@ -1,0 +1,167 @@
+// bracelet: the node on a Linux single-board computer. The MPU-9250 on spidev or i2c-dev, its INT
+// line through libgpiod, the loop of firmware/app; see bracelet/linux/config.hpp for the file.
+//
+//   bracelet --config FILE [--record TRACE] [--max-ticks N]
+//
+// SIGINT/SIGTERM end the loop after the current tick; the output and the trace are then closed
+// (the trace with its `end` line, so host-sim replay accepts it). Exit: 0 ok, 1 runtime error
+// (device, init, write), 2 usage or configuration error.
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "bracelet/hal/linux/linux_hal.hpp"
+#include "bracelet/linux/config.hpp"
+#include "bracelet/linux/node_runner.hpp"
+#include "bracelet/linux/trace_recorder.hpp"
+
+namespace {
+
+using namespace bracelet;
+namespace lx = bracelet::hal::linux_backend;
+namespace mpu = bracelet::drivers::mpu9250;
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_signal(int) {
+  g_stop = 1;
+}
+
+const char kUsage[] =
+    "usage: bracelet --config FILE [--record TRACE] [--max-ticks N]\n"
+    "  --config     the node's configuration (bracelet/linux/config.hpp documents the keys)\n"
+    "  --record     write every HAL call to TRACE (host-sim/trace/TRACE_FORMAT.md)\n"
+    "  --max-ticks  stop after N ticks (default: until SIGINT/SIGTERM)\n";
+
+// HAL line indices of this program's GPIO backend.
+constexpr std::uint32_t kImuIntLine = 0;
+constexpr std::uint32_t kUwbResetLine = 1;
+constexpr std::uint8_t kImuCs = 0;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path, record_path;
+  std::uint64_t max_ticks = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--config" || a == "--record" || a == "--max-ticks") && i + 1 < argc) {
+      const char* v = argv[++i];
+      if (a == "--config")
+        config_path = v;
+      else if (a == "--record")
+        record_path = v;
+      else {
+        char* end = nullptr;
+        max_ticks = std::strtoull(v, &end, 10);
+        if (!*v || *end) {
+          std::fprintf(stderr, "bracelet: --max-ticks '%s' is not a number\n", v);
+          return 2;
+        }
+      }
+    } else if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else {
+      std::fprintf(stderr, "bracelet: unknown or incomplete argument '%s'\n%s", a.c_str(), kUsage);
+      return 2;
+    }
+  }
+  if (config_path.empty()) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  linux_node::NodeConfig cfg;
+  std::string err;
+  if (!linux_node::load_config(config_path, cfg, err)) {
+    std::fprintf(stderr, "bracelet: %s\n", err.c_str());
+    return 2;
+  }
+
+  lx::SpidevSpi spi;
+  lx::I2cDev i2c;
+  lx::GpiodGpio gpio;
+  lx::LinuxClock clock;
+  const bool on_spi = cfg.imu_bus == linux_node::ImuBus::kSpi;
+  if ((on_spi ? !spi.open(kImuCs, cfg.imu_spi_device, cfg.imu_spi_mode, err)
+              : !i2c.open(cfg.imu_i2c_device, err)) ||
+      !gpio.open_chip(cfg.gpio_chip, err) ||
+      !gpio.add_edge_input(kImuIntLine, cfg.imu_int_offset, hal::Edge::kRising, err) ||
+      (cfg.has_uwb_reset && !gpio.add_output(kUwbResetLine, cfg.uwb_reset_offset, true, err))) {
+    std::fprintf(stderr, "bracelet: %s (configuration %s)\n", err.c_str(), config_path.c_str());
+    return 1;
+  }
+
+  // Optional recording: wrappers between the loop and the backends.
+  linux_node::TraceRecorder rec(clock);
+  linux_node::RecordingSpi rspi(spi, rec);
+  linux_node::RecordingI2c ri2c(i2c, rec);
+  linux_node::RecordingGpio rgpio(gpio, rec);
+  linux_node::RecordingClock rclock(clock, rec);
+  const bool recording = !record_path.empty();
+  if (recording) {
+    char dev[160];
+    if (on_spi) {
+      std::snprintf(dev, sizeof dev, "mpu9250 bus=spi cs=%u int_line=%u device=%s gpio_offset=%u",
+                    static_cast<unsigned>(kImuCs), static_cast<unsigned>(kImuIntLine),
+                    cfg.imu_spi_device.c_str(), cfg.imu_int_offset);
+    } else {
+      std::snprintf(dev, sizeof dev,
+                    "mpu9250 bus=i2c addr=0x%02x int_line=%u device=%s gpio_offset=%u",
+                    static_cast<unsigned>(cfg.imu_i2c_address), static_cast<unsigned>(kImuIntLine),
+                    cfg.imu_i2c_device.c_str(), cfg.imu_int_offset);
+    }
+    if (!rec.open(record_path, "bracelet (Linux) " + config_path, {dev}, err)) {
+      std::fprintf(stderr, "bracelet: %s\n", err.c_str());
+      return 1;
+    }
+  }
+  hal::Spi& use_spi = recording ? static_cast<hal::Spi&>(rspi) : spi;
+  hal::I2c& use_i2c = recording ? static_cast<hal::I2c&>(ri2c) : i2c;
+  hal::Gpio& use_gpio = recording ? static_cast<hal::Gpio&>(rgpio) : gpio;
+  hal::Clock& use_clock = recording ? static_cast<hal::Clock&>(rclock) : clock;
+  mpu::Mpu9250 drv = on_spi ? mpu::Mpu9250(use_spi, kImuCs, use_clock)
+                            : mpu::Mpu9250(use_i2c, cfg.imu_i2c_address, use_clock);
+
+  std::FILE* out = stdout;
+  if (cfg.output_path != "-") {
+    out = std::fopen(cfg.output_path.c_str(), "w");
+    if (!out) {
+      std::fprintf(stderr, "bracelet: %s: cannot create (output.path in %s): %s\n",
+                   cfg.output_path.c_str(), config_path.c_str(), std::strerror(errno));
+      return 1;
+    }
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns, the loop sees the flag
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  linux_node::RunOptions opt;
+  opt.out = out;
+  opt.stop = &g_stop;
+  opt.max_ticks = max_ticks;
+  linux_node::RunSummary sum;
+  const bool ok = linux_node::run_imu_node(drv, use_gpio, use_clock, kImuIntLine, opt, sum, err);
+  if (out != stdout) std::fclose(out);
+  if (recording && sum.stopped_by_request) {
+    rec.end_of_source(kImuIntLine, app::ImuNodeParams{}.data_ready_timeout_us);
+  }
+  std::string close_err;
+  const bool trace_ok = rec.close(close_err);
+  const auto& c = sum.counters;
+  std::fprintf(stderr,
+               "bracelet: %s; ticks %u, samples %u, missed data-ready %u, bus faults %u, "
+               "recoveries %u%s%s\n",
+               sum.stopped_by_request ? "stopped by signal" : "loop ended", c.ticks, c.samples,
+               c.missed_data_ready, c.bus_faults, c.recoveries, recording ? "; trace " : "",
+               recording ? record_path.c_str() : "");
+  if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
+  if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
+  return ok && trace_ok ? 0 : 1;
+}

@@ -1,0 +1,184 @@
+// Replay HAL for the MCU: serves a packed trace (format BTP1, below) back to the firmware, as
+// host-sim's trace::Replay does with the text trace (host-sim/trace/TRACE_FORMAT.md), without heap,
+// exceptions or I/O. Every call must match the next record (kind, chip select or address or line,
+// SPI clock, every byte written, read length, edge and timeout, sleep duration); reads get the
+// recorded bytes and status. The first call that does not match stops the replay: it and every
+// later call return kDiverged and error() names the record (index and text-trace line) and what
+// differed. Calls after the last record return kEndOfTrace. One difference from the host replay:
+// now_us() after the end returns the last time served (the packed form keeps no record times).
+//
+// Packed trace BTP1 (made by toolchain/trace_pack.py from a text trace). Little endian.
+//   header, 16 bytes: "BTP1", u8 bus (0 SPI, 1 I2C), u8 cs or 7-bit address, u8 INT line,
+//                     u8 0, u32 record count, u32 text line of the first record (0: unknown,
+//                     records not on consecutive lines)
+//   records: byte 0 = kind (bits 0-3) | hal::Status (bits 4-6) | bit 7 "TX as the previous record
+//            of this kind" (then the TX bytes are not repeated); then per kind (v = LEB128 varint,
+//            z = zigzag varint of the difference to the last time served by clock-now/gpio-wait):
+//     1 spi        u8 cs, v clock_hz, v len, [len TX], [len RX if status ok]
+//     2 i2c-w      u8 addr, v len, [len data]
+//     3 i2c-r      u8 addr, v len, [len RX if ok]
+//     4 i2c-wr     u8 addr, v wlen, [wlen data], v rlen, [rlen RX if ok]
+//     5 gpio-set   v line, u8 level
+//     6 gpio-get   v line, u8 level
+//     7 gpio-wait  v line, u8 edge (0 rising, 1 falling, 2 both), v timeout_us, [z t_edge if ok]
+//     8 clock-now  z value_us
+//     9 clock-sleep v us
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "bracelet/hal/interfaces.hpp"
+
+namespace bracelet::hal::mcu {
+
+enum class PackedBus : std::uint8_t { kSpi = 0, kI2c = 1 };
+
+struct PackedTraceInfo {
+  PackedBus bus = PackedBus::kSpi;
+  std::uint8_t target = 0;  ///< SPI chip select or I2C 7-bit address of the MPU-9250
+  std::uint8_t int_line = 0;
+  std::uint32_t records = 0;
+  std::uint32_t first_line = 0;  ///< text-trace line of record 0 (0: unknown)
+};
+
+class PackedReplay {
+ public:
+  /// `data` must outlive the replay. Check valid() before use.
+  PackedReplay(const std::uint8_t* data, std::size_t size);
+  PackedReplay(const PackedReplay&) = delete;
+  PackedReplay& operator=(const PackedReplay&) = delete;
+
+  /// False when the header is not a BTP1 header (error() says why).
+  bool valid() const { return valid_; }
+  const PackedTraceInfo& info() const { return info_; }
+
+  hal::Spi& spi() { return spi_; }
+  hal::I2c& i2c() { return i2c_; }
+  hal::Gpio& gpio() { return gpio_; }
+  hal::Clock& clock() { return clock_; }
+
+  bool diverged() const { return diverged_; }
+  bool exhausted() const { return exhausted_; }
+  std::uint32_t consumed() const { return next_; }
+  std::uint32_t remaining() const { return info_.records - next_; }
+  /// Empty while the replay follows the trace; otherwise what went wrong.
+  const char* error() const { return error_; }
+  /// True when every record was consumed without divergence and nothing was asked beyond
+  /// the trace except by the final end-of-trace record.
+  bool finished_cleanly() const { return valid_ && !diverged_ && next_ == info_.records; }
+
+ private:
+  enum Kind : std::uint8_t {
+    kSpi = 1,
+    kI2cW,
+    kI2cR,
+    kI2cWr,
+    kGpioSet,
+    kGpioGet,
+    kGpioWait,
+    kClockNow,
+    kClockSleep
+  };
+  struct Rec {
+    std::uint8_t kind = 0;
+    hal::Status status = hal::Status::kOk;
+    std::uint32_t target = 0;  // cs, addr, line
+    std::uint32_t clock_hz = 0;
+    std::uint32_t wlen = 0;
+    const std::uint8_t* w = nullptr;
+    std::uint32_t rlen = 0;
+    const std::uint8_t* r = nullptr;  // nullptr when the status is not ok
+    std::uint8_t level = 0;
+    std::uint8_t edge = 0;
+    std::uint32_t timeout_us = 0;
+    std::uint64_t value_us = 0;
+  };
+  // What the firmware asked for, to compare with the next record.
+  struct Call {
+    std::uint8_t kind;
+    std::uint32_t target;
+    std::uint32_t clock_hz;
+    const std::uint8_t* w;  // nullptr: zeros
+    std::uint32_t wlen;
+    std::uint32_t rlen;
+    std::uint8_t level;
+    std::uint8_t edge;
+    std::uint32_t timeout_us;
+    std::uint32_t sleep_us;
+  };
+
+  /// Decodes the next record and matches it; nullptr (error set) on a mismatch or at the end.
+  const Rec* take(const Call& c);
+  bool decode(Rec& r);
+  bool get_u8(std::uint8_t& v);
+  bool get_varint(std::uint64_t& v);
+  bool get_bytes(std::uint32_t n, const std::uint8_t*& p);
+  void fail(const char* why, const Call& c, const Rec* r, std::uint32_t byte_index = 0);
+  hal::Status failure_status() const {
+    return diverged_ ? hal::Status::kDiverged : hal::Status::kEndOfTrace;
+  }
+
+  class SpiPort : public hal::Spi {
+   public:
+    explicit SpiPort(PackedReplay& r) : r_(r) {}
+    hal::Status transfer(std::uint8_t cs, const std::uint8_t* tx, std::uint8_t* rx, std::size_t len,
+                         std::uint32_t clock_hz) override;
+
+   private:
+    PackedReplay& r_;
+  };
+  class I2cPort : public hal::I2c {
+   public:
+    explicit I2cPort(PackedReplay& r) : r_(r) {}
+    hal::Status write(std::uint8_t addr7, const std::uint8_t* data, std::size_t len) override;
+    hal::Status read(std::uint8_t addr7, std::uint8_t* data, std::size_t len) override;
+    hal::Status write_read(std::uint8_t addr7, const std::uint8_t* wdata, std::size_t wlen,
+                           std::uint8_t* rdata, std::size_t rlen) override;
+
+   private:
+    hal::Status serve(const Call& c, std::uint8_t* data, std::size_t len);
+    PackedReplay& r_;
+  };
+  class GpioPort : public hal::Gpio {
+   public:
+    explicit GpioPort(PackedReplay& r) : r_(r) {}
+    hal::Status set(std::uint32_t line, bool level) override;
+    hal::Status get(std::uint32_t line, bool& level) override;
+    hal::Status wait_edge(std::uint32_t line, hal::Edge edge, std::uint32_t timeout_us,
+                          std::uint64_t& t_us) override;
+
+   private:
+    PackedReplay& r_;
+  };
+  class ClockPort : public hal::Clock {
+   public:
+    explicit ClockPort(PackedReplay& r) : r_(r) {}
+    std::uint64_t now_us() override;
+    void sleep_us(std::uint32_t us) override;
+
+   private:
+    PackedReplay& r_;
+  };
+
+  const std::uint8_t* data_;
+  std::size_t size_;
+  std::size_t pos_ = 16;
+  PackedTraceInfo info_;
+  bool valid_ = false;
+  bool diverged_ = false;
+  bool exhausted_ = false;
+  std::uint32_t next_ = 0;
+  std::uint64_t last_us_ = 0;
+  // TX of the last record of each kind (for the repeat bit), indexed by kind.
+  const std::uint8_t* last_w_[10] = {};
+  std::uint32_t last_wlen_[10] = {};
+  Rec rec_;
+  char error_[200] = {};
+  SpiPort spi_{*this};
+  I2cPort i2c_{*this};
+  GpioPort gpio_{*this};
+  ClockPort clock_{*this};
+};
+
+}  // namespace bracelet::hal::mcu
