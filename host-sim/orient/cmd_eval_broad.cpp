@@ -23,16 +23,18 @@ namespace {
 
 const char kHelp[] =
     "usage: host-sim eval-broad [DIR] [--json OUT.json] [--filters F1,F2] [--scalars S1,S2]\n"
-    "                           [--beta B | --beta-grid B1,B2,...] [--6d]\n"
+    "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--best-params P]\n"
     "\n"
     "Runs the filters on every trial (*.mat) in DIR (default ../shared/data/broad) and prints the\n"
     "total, heading and inclination RMSE [deg] per trial and per group of DIR/trials.json (when\n"
     "present), with BROAD's error measure. Writes the same as JSON (default eval-broad.json).\n"
-    "  --filters   default madgwick-euler,madgwick-rk4\n"
+    "  --filters   default madgwick-euler,madgwick-rk4,best\n"
     "  --scalars   default double (double, float, fixed)\n"
     "  --beta      one gain for all filters [rad/s] (default: the filters' default, 0.08)\n"
     "  --beta-grid several gains: each filter at each gain; prints the mean total RMSE per gain\n"
-    "  --6d        no magnetometer (inclination is the measure that matters then)\n";
+    "  --6d        no magnetometer (inclination is the measure that matters then)\n"
+    "  --best-params name=value,...  overrides of the best filter's parameters (OrientEskfParams,\n"
+    "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n";
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -75,7 +77,9 @@ Json error_json(const Config& c, const OrientationError& e) {
 
 int cmd_eval_broad(int argc, char** argv) {
   std::string dir = "../shared/data/broad", json_out = "eval-broad.json";
-  std::vector<std::string> filters = {"madgwick-euler", "madgwick-rk4"}, scalars = {"double"};
+  std::vector<std::string> filters = {"madgwick-euler", "madgwick-rk4", "best"},
+                           scalars = {"double"};
+  std::string best_params;
   std::vector<double> betas = {0.08};
   bool six_d = false;
   bool dir_set = false;
@@ -110,6 +114,13 @@ int cmd_eval_broad(int argc, char** argv) {
       }
     } else if (a == "--6d") {
       six_d = true;
+    } else if (a == "--best-params") {
+      best_params = value();
+      std::string err;
+      if (!check_best_params(best_params, err)) {
+        std::fprintf(stderr, "eval-broad: %s\n", err.c_str());
+        return 2;
+      }
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "eval-broad: unknown option '%s'\n%s", a.c_str(), kHelp);
       return 2;
@@ -137,6 +148,9 @@ int cmd_eval_broad(int argc, char** argv) {
         }
         c.opt.beta_rad_s = b;
         c.opt.use_magnetometer = !six_d;
+        c.opt.best_params = best_params;
+        // The gain grid is Madgwick's: the best filter runs once per scalar.
+        if (c.opt.filter == FilterKind::kBest && b != betas.front()) continue;
         configs.push_back(c);
       }
     }

@@ -12,8 +12,8 @@ namespace bracelet::hostsim {
 namespace {
 
 const char kOrientHelp[] =
-    "usage: host-sim orient [--filter madgwick-euler|madgwick-rk4] [--beta B] [--scalar "
-    "double|float|fixed] [--6d] IN --out OUT.csv\n"
+    "usage: host-sim orient [--filter madgwick-euler|madgwick-rk4|best] [--beta B] [--scalar "
+    "double|float|fixed] [--6d] [--best-params P] IN --out OUT.csv\n"
     "\n"
     "Runs the orientation filter over IN at IN's own rate and writes OUT.csv with a header and one "
     "row\n"
@@ -24,7 +24,9 @@ const char kOrientHelp[] =
     "  --filter   default madgwick-rk4 (the node's default filter)\n"
     "  --beta     gradient gain [rad/s], default 0.08\n"
     "  --scalar   arithmetic of the kernel, default double\n"
-    "  --6d       ignore the magnetometer\n";
+    "  --6d       ignore the magnetometer\n"
+    "  --best-params name=value,...  overrides of the best filter's parameters "
+    "(OrientEskfParams)\n";
 
 }  // namespace
 
@@ -46,7 +48,8 @@ int cmd_orient(int argc, char** argv) {
     } else if (a == "--filter") {
       const char* v = value("--filter");
       if (!parse_filter(v, opt.filter)) {
-        std::fprintf(stderr, "orient: unknown filter '%s' (madgwick-euler, madgwick-rk4)\n", v);
+        std::fprintf(stderr, "orient: unknown filter '%s' (madgwick-euler, madgwick-rk4, best)\n",
+                     v);
         return 2;
       }
     } else if (a == "--scalar") {
@@ -65,6 +68,13 @@ int cmd_orient(int argc, char** argv) {
       }
     } else if (a == "--6d") {
       opt.use_magnetometer = false;
+    } else if (a == "--best-params") {
+      opt.best_params = value("--best-params");
+      std::string err;
+      if (!check_best_params(opt.best_params, err)) {
+        std::fprintf(stderr, "orient: %s\n", err.c_str());
+        return 2;
+      }
     } else if (a == "--out") {
       out = value("--out");
     } else if (!a.empty() && a[0] == '-') {

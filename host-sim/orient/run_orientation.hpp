@@ -11,10 +11,15 @@
 
 namespace bracelet::hostsim {
 
-enum class FilterKind { kMadgwickEuler, kMadgwickRk4 };
+enum class FilterKind {
+  kMadgwickEuler,
+  kMadgwickRk4,
+  kBest,  ///< the project's own filter, kernels::OrientEskf (orient_eskf.hpp)
+};
 enum class ScalarKind { kDouble, kFloat, kFixed };
 
-/// Parses "madgwick-euler" / "madgwick-rk4" and "double" / "float" / "fixed"; false if unknown.
+/// Parses "madgwick-euler" / "madgwick-rk4" / "best" and "double" / "float" / "fixed"; false if
+/// unknown.
 bool parse_filter(const std::string& s, FilterKind& out);
 bool parse_scalar(const std::string& s, ScalarKind& out);
 const char* to_string(FilterKind f);
@@ -25,7 +30,13 @@ struct OrientOptions {
   ScalarKind scalar = ScalarKind::kDouble;
   double beta_rad_s = -1.0;  ///< < 0: the filter's default (MadgwickParams)
   bool use_magnetometer = true;
+  /// FilterKind::kBest only: overrides of OrientEskfParams as "name=value,name=value" (names as in
+  /// orient_eskf.hpp, SI units). Empty: the defaults.
+  std::string best_params;
 };
+
+/// Checks a best_params string; false with `error` naming the bad item.
+bool check_best_params(const std::string& s, std::string& error);
 
 struct OrientResult {
   std::vector<Eigen::Vector4d> q_nav_body;  ///< one per input sample

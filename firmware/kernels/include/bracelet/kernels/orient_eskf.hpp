@@ -1,0 +1,600 @@
+// OrientEskf: the project's own online, causal 9D/6D orientation filter ("best" in host-sim).
+// A multiplicative error-state Kalman filter on q_nav_body with gyro-bias states, a structured
+// (seven-scalar) covariance, a tilt measurement from the specific force low-passed in the
+// navigation frame, a heading-only magnetometer measurement with disturbance rejection, and rest
+// detection. Not in the paper (Shi et al. 2023); the paper's filter is madgwick.hpp.
+//
+// ---- Design note -------------------------------------------------------------------------------
+// State. q_nav_body (unit quaternion, ENU, scalar first) and the gyro bias b (body frame). The
+//   error state is x = [d_theta (nav frame, 3), d_b (body frame, 3)] with q = Exp(d_theta) (x)
+//   q_est, b = b_est + d_b. A nav-frame attitude error makes both measurements axis-aligned: the
+//   tilt measures d_theta_x and d_theta_y, the magnetometer measures d_theta_z only, so that the
+//   magnetometer can never touch inclination (H = e_z exactly) and every update is a scalar one.
+// Covariance. Instead of a 6x6 P (36 numbers, ~1 us per update, and a dynamic range that Q11.20
+//   cannot hold), P is kept in the structured form
+//     P_tt = diag(p_att),  P_tb = diag(c) C(q)  ,  P_bb = p_bias I
+//   (7 scalars). The form is closed under the propagation (F_tb = -C dt: P_tb' = diag(c - dt p_b)
+//   C, P_tt' = diag(p - 2 dt c + dt^2 p_b) + Q) and under scalar updates along a nav axis, except
+//   for two approximations, both documented where they happen: P_tb is taken to turn with the body
+//   (the correlation is dominated by the last seconds), and the bias covariance is kept isotropic
+//   by spreading the reduction of a nav-axis update over the three axes (trace-preserving). The
+//   cost is ~20 multiplies per update, and each scalar has its own unit (au = 0.03 rad, mrad/s) so
+//   that Q11.20 resolves it; the bias itself is kept in mrad/s (a bias correction of 1e-7 rad/s
+//   per sample is below the Q11.20 LSB in rad/s but 100 LSB in mrad/s). On BROAD the bias is
+//   learnt almost entirely at rest: with the motion part (through c) switched off, the even-trial
+//   mean moved by 0.01 deg (2.20 vs 2.20, an earlier parameter set); the moving-bias test shows it
+//   working where there is no rest.
+// Propagation. q <- q (x) Exp((w - b) dt) with the exact rotation of the sample (series, no
+//   transcendental functions). The rate is extrapolated by gyr_delay_s (w + (w - w_prev) delay /
+//   dt) to compensate the group delay of the sensor's internal low-pass: on the even trials
+//   (fast rotations up to 24 rad/s) a delay of half a sample, 1.75 ms, lowered the mean total RMSE
+//   from 2.16 to 2.10 deg and the inclination from 0.92 to 0.85 deg (all 20: 2.01 -> 1.98 deg;
+//   gyr_delay_s = 0 turns it off; for the MPU9250 the DLPF's datasheet delay is the value to start
+//   from).
+// Tilt. The accelerometer senses gravity plus linear acceleration. Rotated into the nav frame with
+//   the current estimate and low-passed there (two cascaded first-order stages of acc_lp_tau_s),
+//   linear acceleration averages out (its integral, a velocity, is bounded for a hand-held or worn
+//   unit) while gravity stays: the idea of VQF's inclination correction (Laidig & Seel 2023,
+//   sec. 3.2), here as a Kalman measurement. Attitude corrections are applied to the low-passed
+//   vectors too, so they stay expressed in the current nav frame. An adaptive noise
+//   R = r_acc (1 + (dev / acc_dev_scale)^2) on the low-passed deviation dev = | |a| - g | and a
+//   hard rejection above acc_reject_m_s2 are implemented, but on BROAD a constant R on the
+//   low-passed vector did best: a rejection at 3 m/s^2 cut fast trials off the tilt for tens of
+//   seconds (21: 7.9 deg inclination), so the defaults leave the adaptive term negligible
+//   (acc_dev_scale 100 m/s^2) and reject only impacts (50 m/s^2 low-passed).
+// Heading. m_nav = C(q) m; the measurement is atan2(m_nav_x, m_nav_y) = d_theta_z (the reference
+//   field lies in the y-z plane, paper eq. 15). Disturbance: the field norm and the sine of the dip
+//   angle are compared with a reference that is learnt at start and then tracked slowly while the
+//   field is clean (mag_ref_tau_s); a sample is rejected when either differs by more than
+//   mag_norm_tol (10 %, VQF's magNormTh) or mag_dip_tol (0.087 = sin 5 deg); after a disturbance
+//   the field must be clean for mag_clean_min_s before it is used, and an innovation beyond
+//   mag_gate_sigma sqrt(S) is rejected (an attached magnet passes the norm and dip tests by chance
+//   now and then: trial 33 went to 88 deg heading error without the gate). While rejected the
+//   heading runs on the gyro and its variance grows. A field that stays different but steady (a
+//   new environment), or a gate that keeps rejecting, is accepted after mag_new_field_s: the time
+//   without magnetometer is bounded. The heading noise is large (1 rad): indoor fields differ by
+//   several degrees across a room (BROAD: the norm is 41 uT at the rest spot, 44 uT where the
+//   motion happens), so the heading must lean on the gyro and average the field over ~10 s, as
+//   VQF's tauMag = 9 s does.
+// Rest. The gyro and the specific force are low-passed (rest_lp_tau_s); a sample is "still" when
+//   both deviate from their low-pass by less than rest_gyr_tol_rad_s and rest_acc_tol_m_s2 (VQF's
+//   defaults: 2 deg/s, 0.5 m/s^2) and the bias-corrected low-passed rate is below
+//   rest_gyr_tol_rad_s too (a slow steady turn has small deviations and is no bias); after
+//   rest_min_s of stillness the low-passed gyro is a direct measurement of the bias (noise
+//   rest_bias_noise_rad_s), which is how most of the bias is learnt on BROAD.
+// Start. P starts large (p0_*), so the Kalman gains are large for the first seconds and the filter
+//   converges from the acc/mag orientation given to reset() without a separate start-up mode.
+// Parameters were chosen on the even-indexed BROAD trials (0-based index in name order: 01, 04,
+//   08, 11, 15, 21, 26, 29, 32, 35) by one-at-a-time sweeps; the odd-indexed ones were only
+//   reported. Mean total RMSE [deg], `host-sim eval-broad --filters best`: even 2.10, odd 1.85,
+//   all 20 1.98 (heading 1.80, inclination 0.74); 6D inclination 0.74 (even 0.85, odd 0.63).
+//   A sweep that looked good on the even half and bad on the odd one was not taken (mag_norm_tol
+//   0.28: even 1.93, odd 2.44).
+// Use on the node: the same shape as kernels::Madgwick (Params/State, reset(q), update(gyr, acc,
+//   mag) returning flags); the Params' sample_period_s must be the loop's dt, use_magnetometer
+//   selects 9D/6D.
+// Fallbacks: a non-finite gyro skips the propagation; a zero-norm or non-finite accelerometer or
+//   magnetometer skips that measurement; nothing divides by zero. Pure: no heap, no I/O.
+#pragma once
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "bracelet/kernels/quaternion.hpp"
+#include "bracelet/kernels/scalar.hpp"
+
+namespace bracelet::kernels {
+
+/// Units of the covariance scalars (see the design note): attitude in "au" = 0.03 rad, bias in
+/// mrad/s. With au = 0.03 rad, a heading noise up to 1.35 rad (R = 2025 au^2) and attitude
+/// variances up to (0.95 rad)^2 fit Q11.20 (max 2048), and the steady tilt variance (~(3.4 mrad)^2
+/// = 0.013 au^2) still spans 13000 LSB.
+inline constexpr double kEskfAttUnitRad = 0.03;
+inline constexpr double kEskfBiasUnitRadS = 0.001;
+
+template <typename T>
+struct OrientEskfParams {
+  /// Sample period dt [s]. Default 0.01 s: the node's 100 Hz loop.
+  T sample_period_s = T(0.01);
+  /// false: 6D mode, the magnetometer is ignored (heading is then gyro-only).
+  bool use_magnetometer = true;
+  /// Gravity [m/s^2] (only the deviation | |a| - g | uses it).
+  T gravity_m_s2 = T(9.81);
+
+  /// Group delay of the gyro samples against the true motion [s], compensated by extrapolating the
+  /// rate linearly: w(t) ~ w_i + (w_i - w_{i-1}) delay / dt. MEMS gyros low-pass their output
+  /// (the MPU9250's DLPF at 184 Hz delays by 2.9 ms); 0 disables it.
+  T gyr_delay_s = T(0.00175);
+  /// Gyro white noise density [rad/s/sqrt(Hz)] (attitude random walk of the propagation).
+  T gyr_noise_rad_s = T(0.004);
+  /// Gyro bias random walk [rad/s/sqrt(s)].
+  T bias_walk_rad_s2 = T(2e-5);
+  /// Initial standard deviations: tilt [rad], heading [rad], gyro bias [rad/s].
+  T p0_tilt_rad = T(0.05);
+  T p0_heading_rad = T(0.2);
+  T p0_bias_rad_s = T(0.01);
+  /// Largest bias the filter may hold per axis [rad/s] (a clamp, not a prior).
+  T bias_max_rad_s = T(0.1);
+
+  /// Low-pass time constant of the nav-frame specific force used as tilt measurement [s].
+  T acc_lp_tau_s = T(1.5);
+  /// Tilt measurement noise of the low-passed specific force [rad] (standard deviation).
+  T acc_noise_rad = T(0.03);
+  /// Deviation scale of the adaptive tilt noise [m/s^2] (R doubles at this deviation).
+  T acc_dev_scale_m_s2 = T(100.0);
+  /// Low-passed | |a| - g | above which the tilt update is skipped [m/s^2].
+  T acc_reject_m_s2 = T(50.0);
+
+  /// Heading measurement noise [rad] (standard deviation).
+  T mag_noise_rad = T(1.0);
+  /// Relative field-norm tolerance [-] and dip-angle tolerance (as a difference of sin(dip)) [-].
+  T mag_norm_tol = T(0.1);
+  T mag_dip_tol = T(0.087);  // sin(5 deg)
+  /// Time constant of the reference field tracking while clean [s].
+  T mag_ref_tau_s = T(60.0);
+  /// Time constant of the candidate field (low-pass of norm and dip) [s].
+  T mag_cand_tau_s = T(1.0);
+  /// A different but steady field is adopted after this long [s].
+  T mag_new_field_s = T(20.0);
+  /// After a disturbance the field must be clean this long before it is used again [s].
+  T mag_clean_min_s = T(0.5);
+  /// Innovation gate: a heading innovation beyond this many standard deviations sqrt(S) is
+  /// rejected [-]; after mag_new_field_s of gate rejections in a row the gate opens.
+  T mag_gate_sigma = T(3.0);
+
+  /// Rest detection: low-pass time constant [s], tolerances, minimum duration [s].
+  T rest_lp_tau_s = T(0.5);
+  T rest_gyr_tol_rad_s = T(0.035);  // 2 deg/s
+  T rest_acc_tol_m_s2 = T(0.5);
+  T rest_min_s = T(1.5);
+  /// Noise of the low-passed gyro as a bias measurement at rest [rad/s] (standard deviation).
+  T rest_bias_noise_rad_s = T(0.002);
+};
+
+/// What one update did (bit flags).
+enum OrientEskfFlag : std::uint16_t {
+  kEskfAccUsed = 1u << 0,      ///< tilt update applied
+  kEskfMagUsed = 1u << 1,      ///< heading update applied
+  kEskfAccSkipped = 1u << 2,   ///< accelerometer zero-norm or non-finite
+  kEskfMagSkipped = 1u << 3,   ///< magnetometer zero-norm, non-finite, or horizontal part zero
+  kEskfGyrSkipped = 1u << 4,   ///< gyro non-finite: orientation not propagated
+  kEskfAccRejected = 1u << 5,  ///< acceleration disturbance: tilt update skipped
+  kEskfMagRejected = 1u << 6,  ///< magnetic disturbance: heading update skipped
+  kEskfRest = 1u << 7,         ///< rest detected: bias measured
+  kEskfMagNewField = 1u << 8,  ///< a new steady field was adopted as reference this sample
+};
+
+template <typename T>
+struct OrientEskfState {
+  Quat<T> q_nav_body = quat_identity<T>();    ///< orientation estimate, body to nav (ENU)
+  Vec3<T> gyr_bias_mrad_s = Vec3<T>::Zero();  ///< gyro bias estimate [mrad/s], body frame
+  Vec3<T> gyr_prev_rad_s = Vec3<T>::Zero();   ///< previous finite gyro sample [rad/s]
+  bool has_prev_gyr = false;                  ///< false until the first finite gyro sample
+  /// Covariance (see the design note): attitude variances per nav axis [au^2], cross terms
+  /// P_tb = diag(c) C(q) [au mrad/s], isotropic bias variance [(mrad/s)^2].
+  Vec3<T> p_att_au2 = Vec3<T>::Zero();
+  Vec3<T> c_att_bias = Vec3<T>::Zero();
+  T p_bias_mrad2_s2 = T(0);
+  /// Specific force low-passed in the nav frame [m/s^2], and | |a| - g | low-passed [m/s^2].
+  /// Two cascaded first-order stages (the first is acc_lp1_nav_m_s2, the output acc_lp_nav_m_s2).
+  Vec3<T> acc_lp1_nav_m_s2 = Vec3<T>::Zero();
+  Vec3<T> acc_lp_nav_m_s2 = Vec3<T>::Zero();
+  T acc_dev_lp_m_s2 = T(0);
+  /// Rest detection: low-passed gyro [rad/s] and specific force [m/s^2] (body), still time [s].
+  Vec3<T> rest_gyr_lp_rad_s = Vec3<T>::Zero();
+  Vec3<T> rest_acc_lp_m_s2 = Vec3<T>::Zero();
+  T rest_time_s = T(0);
+  /// Magnetic reference: norm [uT] and sin(dip) (dip positive for a field pointing down).
+  T mag_ref_norm_uT = T(0);
+  T mag_ref_sin_dip = T(0);
+  /// Candidate field (low-passed norm and sin(dip)), and how long it has been steady while the
+  /// reference was rejected [s].
+  T mag_cand_norm_uT = T(0);
+  T mag_cand_sin_dip = T(0);
+  T mag_cand_time_s = T(0);
+  T mag_clean_time_s = T(0);   ///< how long the field has been clean [s]
+  T mag_gate_time_s = T(0);    ///< how long the innovation gate has rejected in a row [s]
+  bool mag_ref_valid = false;  ///< false until the first usable magnetometer sample
+  bool started = false;        ///< false until the first update after reset()
+  /// Diagnostics of the last update: innovations [rad] of the tilt (x, y) and heading updates.
+  Vec3<T> innovation_rad = Vec3<T>::Zero();
+};
+
+/// Values derived from the params and the sample time once (setup()).
+template <typename T>
+struct OrientEskfCoefficients {
+  T dt = T(0.01);
+  T kdt = T(0);            ///< (bias unit / attitude unit) dt: F_tb in the scaled units
+  T gyr_extrap = T(0);     ///< gyr_delay_s / dt [-]
+  T q_att = T(0);          ///< attitude process noise per sample [au^2]
+  T q_bias = T(0);         ///< bias process noise per sample [(mrad/s)^2]
+  T r_acc = T(0);          ///< tilt noise [au^2]
+  T r_mag = T(0);          ///< heading noise [au^2]
+  T r_rest = T(0);         ///< rest bias noise [(mrad/s)^2]
+  T a_acc = T(0);          ///< low-pass coefficient dt / (tau + dt), tilt
+  T a_rest = T(0);         ///< rest detection
+  T a_mag_ref = T(0);      ///< reference tracking
+  T a_mag_cand = T(0);     ///< candidate field
+  T inv_dev_scale = T(0);  ///< 1 / acc_dev_scale [s^2/m]
+  T inv_att_unit = T(1.0 / kEskfAttUnitRad);
+  T att_unit = T(kEskfAttUnitRad);
+  T bias_unit = T(0.001);
+  T inv_bias_unit = T(1000);
+  T p_att_max = T(900);  ///< clamp of the attitude variances [au^2] ((0.9 rad)^2; p + R < 2048)
+  T bias_max_mrad_s = T(100);
+};
+
+// ---- Helpers ---------------------------------------------------------------------------------
+
+/// atan2(y, x) for any scalar, |error| < 3e-7 rad, exact slope 1 at 0 (heading innovations are
+/// small: their gain must not be scaled). Octant reduction to t in [0, 1], half-angle reduction
+/// u = t / (1 + sqrt(1 + t^2)) <= tan(pi/8), then the odd series of atan to u^13. atan2(0, 0) = 0.
+template <typename T>
+inline T atan2_poly(T y, T x) {
+  const T ay = y < T(0) ? -y : y, ax = x < T(0) ? -x : x;
+  if (ay == T(0) && ax == T(0)) return T(0);
+  const bool swap = ay > ax;
+  const T t = swap ? ax / ay : ay / ax;  // in [0, 1]
+  const T u = t / (T(1) + sqrt_of(T(1) + t * t));
+  const T u2 = u * u;
+  const T series =
+      T(1) - u2 * (T(1.0 / 3.0) -
+                   u2 * (T(1.0 / 5.0) -
+                         u2 * (T(1.0 / 7.0) -
+                               u2 * (T(1.0 / 9.0) - u2 * (T(1.0 / 11.0) - u2 * T(1.0 / 13.0))))));
+  T a = T(2) * u * series;
+  const T half_pi = T(1.5707963267948966), pi = T(3.141592653589793);
+  if (swap) a = half_pi - a;
+  if (x < T(0)) a = pi - a;
+  return y < T(0) ? -a : a;
+}
+
+/// Exact rotation quaternion of a body rate over dt as a series (|w dt| <= 0.5 rad: error < 1e-8):
+/// [cos(h), sin(h) w/|w|], h = |w| dt / 2, no transcendental functions (fixed point).
+template <typename T>
+inline Quat<T> quat_delta_from_rate(const Vec3<T>& w_rad_s, T dt_s) {
+  const Vec3<T> h = w_rad_s * (dt_s * T(0.5));  // half rotation vector [rad]
+  const T h2 = h(0) * h(0) + h(1) * h(1) + h(2) * h(2);
+  const T c = T(1) - h2 * (T(0.5) - h2 * (T(1.0 / 24.0) - h2 * T(1.0 / 720.0)));
+  const T s = T(1) - h2 * (T(1.0 / 6.0) - h2 * (T(1.0 / 120.0) - h2 * T(1.0 / 5040.0)));
+  return Quat<T>(c, s * h(0), s * h(1), s * h(2));
+}
+
+/// Tilt measurement model: for a nav-frame unit up vector u = C(q_est) a/|a| the nav attitude error
+/// is measured as z = [u_y, -u_x] (d_theta_x, d_theta_y); exact to first order, H = [I2 0].
+template <typename T>
+inline Eigen::Matrix<T, 2, 1> tilt_measurement(const Vec3<T>& up_nav) {
+  return Eigen::Matrix<T, 2, 1>(up_nav(1), -up_nav(0));
+}
+
+/// d z_tilt / d [d_theta] at the estimate: [I2 0] (constant; the filter's H).
+template <typename T>
+inline Eigen::Matrix<T, 2, 3> tilt_measurement_jacobian() {
+  Eigen::Matrix<T, 2, 3> h = Eigen::Matrix<T, 2, 3>::Zero();
+  h(0, 0) = T(1);
+  h(1, 1) = T(1);
+  return h;
+}
+
+/// Heading measurement model: for m_nav = C(q_est) m the nav heading error d_theta_z is
+/// atan2(m_nav_x, m_nav_y) (reference field in the y-z plane, paper eq. 15); H = e_z.
+template <typename T>
+inline T heading_measurement(const Vec3<T>& m_nav) {
+  return atan2_poly(m_nav(0), m_nav(1));
+}
+
+/// Full d z_heading / d [d_theta] at the estimate for a predicted nav field m_nav in the y-z
+/// plane: [0, -m_z / m_y, 1]. The filter uses H = e_z only (heading-only by design: the
+/// magnetometer must not touch inclination); the dropped term is the dip coupling of a tilt error.
+template <typename T>
+inline Eigen::Matrix<T, 1, 3> heading_measurement_jacobian(const Vec3<T>& m_nav) {
+  Eigen::Matrix<T, 1, 3> h;
+  h << T(0), -m_nav(2) / m_nav(1), T(1);
+  return h;
+}
+
+/// Propagation Jacobian of the nav attitude error w.r.t. the body gyro-bias error over one step
+/// dt: d(d_theta) / d(d_b) = -C(q) dt (rad per rad/s), the F_tb block of the design note.
+template <typename T>
+inline Mat3<T> attitude_bias_jacobian(const Quat<T>& q_nav_body, T dt_s) {
+  return quat_to_rotmat(q_nav_body) * (-dt_s);
+}
+
+// ---- The filter ------------------------------------------------------------------------------
+
+template <typename T>
+class OrientEskf {
+ public:
+  using Params = OrientEskfParams<T>;
+  using State = OrientEskfState<T>;
+  using Coefficients = OrientEskfCoefficients<T>;
+
+  explicit OrientEskf(const Params& params = Params{}) : params_(params) {
+    setup();
+    reset(quat_identity<T>());
+  }
+
+  const Params& params() const { return params_; }
+  /// Sets the params and recomputes the coefficients; the state is kept.
+  void set_params(const Params& p) {
+    params_ = p;
+    setup();
+  }
+  const Coefficients& coefficients() const { return coef_; }
+  const State& state() const { return state_; }
+  State& state() { return state_; }
+
+  /// Gyro bias estimate [rad/s] (the state holds it in mrad/s).
+  Vec3<T> gyr_bias_rad_s() const { return state_.gyr_bias_mrad_s * coef_.bias_unit; }
+
+  /// Restarts from a known orientation (e.g. quat_from_acc_mag of the first sample), bias zero and
+  /// the initial covariance of the params.
+  void reset(const Quat<T>& q_nav_body) {
+    state_ = State{};
+    state_.q_nav_body = quat_normalized(q_nav_body);
+    const T u = coef_.inv_att_unit, ub = coef_.inv_bias_unit;
+    const T pt = params_.p0_tilt_rad * u, ph = params_.p0_heading_rad * u;
+    state_.p_att_au2 = Vec3<T>(pt * pt, pt * pt, ph * ph);
+    const T pb = params_.p0_bias_rad_s * ub;
+    state_.p_bias_mrad2_s2 = pb * pb;
+  }
+
+  /// One update with the gyro [rad/s], accelerometer (specific force [m/s^2]) and magnetometer
+  /// (any unit, [uT] in the project) samples of time t. Returns OrientEskfFlag bits.
+  std::uint16_t update(const Vec3<T>& gyr_rad_s, const Vec3<T>& acc_m_s2, const Vec3<T>& mag) {
+    std::uint16_t flags = 0;
+    State& s = state_;
+    const Coefficients& k = coef_;
+    const bool acc_ok = all_finite(acc_m_s2) && norm(acc_m_s2) > T(0);
+    const bool gyr_ok = all_finite(gyr_rad_s);
+
+    if (!s.started && acc_ok) {
+      s.rest_acc_lp_m_s2 = acc_m_s2;
+      s.acc_lp_nav_m_s2 = s.acc_lp1_nav_m_s2 = quat_rotate(s.q_nav_body, acc_m_s2);
+      if (gyr_ok) s.rest_gyr_lp_rad_s = gyr_rad_s;
+      s.started = true;
+    }
+
+    // ---- Propagation: strapdown with the bias-corrected rate, then the covariance.
+    if (gyr_ok) {
+      const Vec3<T> w_prev = s.has_prev_gyr ? s.gyr_prev_rad_s : gyr_rad_s;
+      const Vec3<T> w =
+          gyr_rad_s + (gyr_rad_s - w_prev) * k.gyr_extrap - s.gyr_bias_mrad_s * k.bias_unit;
+      s.gyr_prev_rad_s = gyr_rad_s;
+      s.has_prev_gyr = true;
+      Quat<T> qn;
+      if (normalize_into(quat_mul(s.q_nav_body, quat_delta_from_rate(w, k.dt)), qn))
+        s.q_nav_body = qn;
+    } else {
+      flags |= kEskfGyrSkipped;
+    }
+    for (int i = 0; i < 3; ++i) {
+      // P_tt' = P_tt - dt (P_tb C^T + C P_bt) + dt^2 C P_bb C^T + Q; P_tb' = diag(c - dt p_b) C.
+      T p = s.p_att_au2(i) - T(2) * k.kdt * s.c_att_bias(i) + k.kdt * (k.kdt * s.p_bias_mrad2_s2) +
+            k.q_att;
+      s.p_att_au2(i) = p > k.p_att_max ? k.p_att_max : p;
+      s.c_att_bias(i) -= k.kdt * s.p_bias_mrad2_s2;
+    }
+    s.p_bias_mrad2_s2 += k.q_bias;
+
+    const Mat3<T> c_nb = quat_to_rotmat(s.q_nav_body);
+
+    // ---- Rest detection and bias measurement.
+    if (acc_ok && gyr_ok) {
+      s.rest_gyr_lp_rad_s += (gyr_rad_s - s.rest_gyr_lp_rad_s) * k.a_rest;
+      s.rest_acc_lp_m_s2 += (acc_m_s2 - s.rest_acc_lp_m_s2) * k.a_rest;
+      // Still: small deviations from the low-passes and a small bias-corrected rate (a slow,
+      // steady turn has small deviations too, and must not be taken for a bias).
+      const bool still =
+          norm(Vec3<T>(gyr_rad_s - s.rest_gyr_lp_rad_s)) < params_.rest_gyr_tol_rad_s &&
+          norm(Vec3<T>(s.rest_gyr_lp_rad_s - s.gyr_bias_mrad_s * k.bias_unit)) <
+              params_.rest_gyr_tol_rad_s &&
+          norm(Vec3<T>(acc_m_s2 - s.rest_acc_lp_m_s2)) < params_.rest_acc_tol_m_s2;
+      s.rest_time_s = still ? s.rest_time_s + k.dt : T(0);
+      if (s.rest_time_s >= params_.rest_min_s) {
+        flags |= kEskfRest;
+        s.rest_time_s = params_.rest_min_s;  // no growth without bound (fixed point)
+        update_bias_direct(s.rest_gyr_lp_rad_s * k.inv_bias_unit, c_nb);
+      }
+    } else {
+      s.rest_time_s = T(0);
+    }
+
+    // ---- Tilt from the nav-frame low-passed specific force.
+    if (acc_ok) {
+      const Vec3<T> a_nav = c_nb * acc_m_s2;
+      s.acc_lp1_nav_m_s2 += (a_nav - s.acc_lp1_nav_m_s2) * k.a_acc;
+      s.acc_lp_nav_m_s2 += (s.acc_lp1_nav_m_s2 - s.acc_lp_nav_m_s2) * k.a_acc;
+      T dev = norm(acc_m_s2) - params_.gravity_m_s2;
+      if (dev < T(0)) dev = -dev;
+      s.acc_dev_lp_m_s2 += (dev - s.acc_dev_lp_m_s2) * k.a_acc;
+      Vec3<T> up;
+      if (s.acc_dev_lp_m_s2 > params_.acc_reject_m_s2) {
+        flags |= kEskfAccRejected;
+      } else if (normalize_into(s.acc_lp_nav_m_s2, up)) {
+        const T d = s.acc_dev_lp_m_s2 * k.inv_dev_scale;
+        const T r = k.r_acc * (T(1) + d * d);
+        const Eigen::Matrix<T, 2, 1> z = tilt_measurement(up);
+        s.innovation_rad(0) = z(0);
+        s.innovation_rad(1) = z(1);
+        update_axis(0, z(0) * k.inv_att_unit, r, c_nb);
+        update_axis(1, z(1) * k.inv_att_unit, r, c_nb);
+        flags |= kEskfAccUsed;
+      } else {
+        flags |= kEskfAccSkipped;
+      }
+    } else {
+      flags |= kEskfAccSkipped;
+    }
+
+    // ---- Heading from the magnetometer.
+    if (params_.use_magnetometer) flags |= update_mag(mag, c_nb);
+    return flags;
+  }
+
+ private:
+  void setup() {
+    // Computed in double and converted once, so that a fixed-point scalar gets the correctly
+    // rounded coefficient rather than a chain of rounded products.
+    Coefficients& k = coef_;
+    const Params& p = params_;
+    auto d = [](T v) { return static_cast<double>(v); };
+    const double dt = d(p.sample_period_s), au = kEskfAttUnitRad, bu = kEskfBiasUnitRadS;
+    k.dt = p.sample_period_s;
+    k.att_unit = T(au);
+    k.inv_att_unit = T(1.0 / au);
+    k.bias_unit = T(bu);
+    k.inv_bias_unit = T(1.0 / bu);
+    k.kdt = T(bu / au * dt);
+    k.gyr_extrap = T(d(p.gyr_delay_s) / dt);
+    const double gn = d(p.gyr_noise_rad_s) / au, bw = d(p.bias_walk_rad_s2) / bu;
+    k.q_att = T(gn * gn * dt);
+    k.q_bias = T(bw * bw * dt);
+    const double ra = d(p.acc_noise_rad) / au, rm = d(p.mag_noise_rad) / au;
+    k.r_acc = T(ra * ra);
+    k.r_mag = T(rm * rm);
+    const double rr = d(p.rest_bias_noise_rad_s) / bu;
+    k.r_rest = T(rr * rr);
+    k.a_acc = T(dt / (d(p.acc_lp_tau_s) + dt));
+    k.a_rest = T(dt / (d(p.rest_lp_tau_s) + dt));
+    k.a_mag_ref = T(dt / (d(p.mag_ref_tau_s) + dt));
+    k.a_mag_cand = T(dt / (d(p.mag_cand_tau_s) + dt));
+    k.inv_dev_scale = T(1.0 / d(p.acc_dev_scale_m_s2));
+    k.p_att_max = T(900.0);  // (0.9 rad)^2: beyond that the linearisation means nothing anyway
+    k.bias_max_mrad_s = T(d(p.bias_max_rad_s) / bu);
+  }
+
+  /// Scalar update of nav attitude axis i with innovation nu [au] and noise r [au^2].
+  void update_axis(int i, T nu, T r, const Mat3<T>& c_nb) {
+    State& s = state_;
+    const T p = s.p_att_au2(i), c = s.c_att_bias(i);
+    const T sinv = T(1) / (p + r);
+    const T kp = p * sinv, kc = c * sinv;  // gains of attitude [-] and bias [mrad/s per au]
+    // Attitude correction along nav axis i [rad]: q <- Exp(d_theta) (x) q; the low-passed nav
+    // specific force turns with the nav frame estimate (it is expressed in it).
+    const T dth = kp * nu * coef_.att_unit;
+    Vec3<T> d = Vec3<T>::Zero();
+    d(i) = dth;
+    apply_attitude_correction(d);
+    // Bias correction: K_b = c C^T e_i / S.
+    Vec3<T> b = s.gyr_bias_mrad_s + c_nb.row(i).transpose() * (kc * nu);
+    clamp_bias(b);
+    s.gyr_bias_mrad_s = b;
+    // Covariance: row i of P_tt and P_tb scaled by (1 - kp); bias variance reduced by c^2/S,
+    // spread isotropically over the three body axes (the structured form keeps P_bb = p_b I).
+    T pb = s.p_bias_mrad2_s2 - kc * c * T(1.0 / 3.0);
+    s.p_bias_mrad2_s2 = pb > T(0) ? pb : T(0);
+    s.p_att_au2(i) = p - kp * p;
+    s.c_att_bias(i) = c - kp * c;
+  }
+
+  /// Direct bias measurement z [mrad/s] (rest), isotropic noise r_rest: exact in the structured
+  /// form.
+  void update_bias_direct(const Vec3<T>& z_mrad_s, const Mat3<T>& c_nb) {
+    State& s = state_;
+    const T pb = s.p_bias_mrad2_s2;
+    const T sinv = T(1) / (pb + coef_.r_rest);
+    const Vec3<T> nu = z_mrad_s - s.gyr_bias_mrad_s;
+    Vec3<T> b = s.gyr_bias_mrad_s + nu * (pb * sinv);
+    clamp_bias(b);
+    s.gyr_bias_mrad_s = b;
+    // Attitude: K_t = diag(c) C / S (nav frame).
+    const Vec3<T> nu_nav = c_nb * nu;
+    Vec3<T> d;
+    for (int i = 0; i < 3; ++i) d(i) = s.c_att_bias(i) * sinv * nu_nav(i) * coef_.att_unit;
+    apply_attitude_correction(d);
+    for (int i = 0; i < 3; ++i) {
+      const T c = s.c_att_bias(i);
+      const T p = s.p_att_au2(i) - c * sinv * c;
+      s.p_att_au2(i) = p > T(0) ? p : T(0);
+      s.c_att_bias(i) = c * coef_.r_rest * sinv;
+    }
+    s.p_bias_mrad2_s2 = pb * coef_.r_rest * sinv;
+  }
+
+  void apply_attitude_correction(const Vec3<T>& d_theta_rad) {
+    State& s = state_;
+    const Quat<T> dq(T(1), d_theta_rad(0) * T(0.5), d_theta_rad(1) * T(0.5),
+                     d_theta_rad(2) * T(0.5));
+    Quat<T> qn;
+    if (normalize_into(quat_mul(dq, s.q_nav_body), qn)) s.q_nav_body = qn;
+    // a_lp <- Exp(d_theta) a_lp (first order).
+    s.acc_lp1_nav_m_s2 += d_theta_rad.cross(s.acc_lp1_nav_m_s2);
+    s.acc_lp_nav_m_s2 += d_theta_rad.cross(s.acc_lp_nav_m_s2);
+  }
+
+  void clamp_bias(Vec3<T>& b) const {
+    for (int i = 0; i < 3; ++i) {
+      if (b(i) > coef_.bias_max_mrad_s) b(i) = coef_.bias_max_mrad_s;
+      if (b(i) < -coef_.bias_max_mrad_s) b(i) = -coef_.bias_max_mrad_s;
+    }
+  }
+
+  std::uint16_t update_mag(const Vec3<T>& mag, const Mat3<T>& c_nb) {
+    State& s = state_;
+    const Coefficients& k = coef_;
+    if (!all_finite(mag)) return kEskfMagSkipped;
+    const T n = norm(mag);
+    if (!(n > T(0))) return kEskfMagSkipped;
+    const Vec3<T> m_nav = c_nb * mag;
+    const T sin_dip = -m_nav(2) / n;
+    if (!s.mag_ref_valid) {
+      s.mag_ref_norm_uT = s.mag_cand_norm_uT = n;
+      s.mag_ref_sin_dip = s.mag_cand_sin_dip = sin_dip;
+      s.mag_clean_time_s = params_.mag_clean_min_s;
+      s.mag_ref_valid = true;
+    }
+    std::uint16_t flags = 0;
+    s.mag_cand_norm_uT += (n - s.mag_cand_norm_uT) * k.a_mag_cand;
+    s.mag_cand_sin_dip += (sin_dip - s.mag_cand_sin_dip) * k.a_mag_cand;
+    const T dn = n - s.mag_ref_norm_uT, dd = sin_dip - s.mag_ref_sin_dip;
+    const T tol_n = params_.mag_norm_tol * s.mag_ref_norm_uT;
+    const bool clean =
+        (dn < T(0) ? -dn : dn) < tol_n && (dd < T(0) ? -dd : dd) < params_.mag_dip_tol;
+    if (!clean) {
+      // Steady new field? Sample close to the candidate.
+      const T cn = n - s.mag_cand_norm_uT, cd = sin_dip - s.mag_cand_sin_dip;
+      const bool steady = (cn < T(0) ? -cn : cn) < params_.mag_norm_tol * s.mag_cand_norm_uT &&
+                          (cd < T(0) ? -cd : cd) < params_.mag_dip_tol;
+      s.mag_cand_time_s = steady ? s.mag_cand_time_s + k.dt : T(0);
+      if (s.mag_cand_time_s >= params_.mag_new_field_s) {
+        s.mag_ref_norm_uT = s.mag_cand_norm_uT;
+        s.mag_ref_sin_dip = s.mag_cand_sin_dip;
+        s.mag_cand_time_s = T(0);
+        s.mag_clean_time_s = params_.mag_clean_min_s;
+        flags |= kEskfMagNewField;
+      } else {
+        s.mag_clean_time_s = T(0);
+        return flags | kEskfMagRejected;
+      }
+    } else {
+      s.mag_cand_time_s = T(0);
+      if (s.mag_clean_time_s < params_.mag_clean_min_s) {
+        s.mag_clean_time_s += k.dt;
+        return flags | kEskfMagRejected;
+      }
+      s.mag_ref_norm_uT += dn * k.a_mag_ref;
+      s.mag_ref_sin_dip += dd * k.a_mag_ref;
+    }
+    if (m_nav(0) == T(0) && m_nav(1) == T(0)) return flags | kEskfMagSkipped;
+    const T z = heading_measurement(m_nav);
+    s.innovation_rad(2) = z;
+    const T nu = z * k.inv_att_unit;
+    // Gate: nu^2 > g^2 S, compared as |nu| > g sqrt(S) (no square of a large number in Q11.20).
+    const T gate = params_.mag_gate_sigma * sqrt_of(s.p_att_au2(2) + k.r_mag);
+    if ((nu < T(0) ? -nu : nu) > gate && s.mag_gate_time_s < params_.mag_new_field_s) {
+      s.mag_gate_time_s += k.dt;
+      return flags | kEskfMagRejected;
+    }
+    s.mag_gate_time_s = T(0);
+    update_axis(2, nu, k.r_mag, c_nb);
+    return flags | kEskfMagUsed;
+  }
+
+  Params params_;
+  Coefficients coef_;
+  State state_;
+};
+
+}  // namespace bracelet::kernels
