@@ -123,8 +123,10 @@ bool apply_best_params(const std::string& spec, kernels::OrientEskfParams<double
       error = "best params: unknown name '" + name + "'";
       return false;
     }
-    if (!(v >= 0.0)) {
-      error = "best params: '" + name + "' must be >= 0";
+    // Only the gyro delay may be 0 (off); everything else is a time, noise or tolerance > 0.
+    if (!(v > 0.0) && !(name == "gyr_delay_s" && v == 0.0)) {
+      error = "best params: '" + name + "' must be > 0" +
+              (name == "gyr_delay_s" ? std::string(" or 0") : std::string());
       return false;
     }
     *f = v;
