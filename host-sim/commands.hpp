@@ -11,6 +11,9 @@ int cmd_synth_orient(int argc, char** argv);
 int cmd_record_broad(int argc, char** argv);
 int cmd_replay(int argc, char** argv);
 int cmd_eval_replay(int argc, char** argv);
+int cmd_uwb_rcv(int argc, char** argv);
+int cmd_eval_uwb_rcv(int argc, char** argv);
+int cmd_uwb_static(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_eval_arm(int argc, char** argv);
 

@@ -27,6 +27,12 @@ const Command kCommands[] = {
      "record-broad TRIAL --out TRACE [--bus spi|i2c] [--start S] [--seconds S]"},
     {"replay", cmd_replay, "replay TRACE --out OUT.csv [--scalar float|double|fixed]"},
     {"eval-replay", cmd_eval_replay, "eval-replay [DIR] [--bus spi|i2c] [--scalar S] [--tol DEG]"},
+    {"uwb-rcv", cmd_uwb_rcv,
+     "uwb-rcv SEQDIR --out OUT.csv [--filter robust|paper] [--source direct|ds-twr] "
+     "[--bias calib|none|M] [--motion cv|rw] [--diag DIAG.csv]"},
+    {"eval-uwb-rcv", cmd_eval_uwb_rcv, "eval-uwb-rcv [DATADIR] [--source direct|ds-twr]"},
+    {"uwb-static", cmd_uwb_static,
+     "uwb-static [--sigma M] [--trials N] [--seconds S] [--cube M] [--seed N] [--source ...]"},
     {"simulate", cmd_simulate, "simulate --motion 1|2|3 --profile paper [--seed N] --out DIR"},
     {"eval-arm", cmd_eval_arm,
      "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb [--init-from-reference]"},

@@ -1,0 +1,484 @@
+// UWB localization EKFs: the paper's filter (eq. 22-26) and a robust filter for real ranges.
+//
+// UwbPaperEkf: the paper as given. State p (3), random-walk model p_k = p_{k-1} + w (eq. 22), the
+// ranges to all anchors of one round as one measurement vector (eq. 23), H of unit vectors (eq.
+// 24), the standard EKF update (eq. 25) and P_u0 = 0.1 I (eq. 26). The batch update of a round is
+// run as sequential scalar updates all linearised at the prior (y_i = z_i - h_i(x0) - H_i (x -
+// x0)): for a diagonal R this equals the batch update exactly and needs no matrix inverse. No bias,
+// no gating. Q and R are not given by the paper; the defaults below are ours.
+//
+// UwbRobustEkf: what real ranges need.
+//   - state [p (3), v (3)], random-walk (v held at 0) or constant-velocity model, predicted to each
+//     range's own time (one scalar update per range, at its timestamp);
+//   - initialisation and re-initialisation by multilateration (uwb_multilateration.hpp) from the
+//     latest range of every anchor, once all are younger than init_window_s and fit within
+//     init_max_rms_m; re-initialisation after a gap longer than max_gap_s without an accepted range
+//     or after reinit_after_rejections consecutive rejections (the filter lost track);
+//   - per-anchor range bias (UwbAnchor::range_bias_m, calibration data; see uwb_bias.hpp);
+//   - chi-square gate plus Huber down-weighting and an absolute innovation bound (uwb_update.hpp);
+//   - degenerate geometry: a range model that is invalid at the anchor (skipped), and the height
+//     band of UwbMultilatParams applied to the state by projection after each update (p moved back
+//     into the band, the velocity component pushing it out removed). With near-coplanar anchors
+//     this keeps the tag on the physically plausible side (e.g. above the floor).
+//   - every update through joseph_update() (Joseph form, symmetrised, finiteness checked);
+//   - diagnostics of every range returned (innovation, S, test ratio, weight, rejected, status).
+// Time never enters as an absolute value (UNIX seconds do not fit float): the caller passes the
+// time since the previous range, dt_s. Pure: no heap, no I/O, no exceptions.
+#pragma once
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "bracelet/kernels/scalar.hpp"
+#include "bracelet/kernels/uwb_multilateration.hpp"
+#include "bracelet/kernels/uwb_range_model.hpp"
+#include "bracelet/kernels/uwb_update.hpp"
+
+namespace bracelet::kernels {
+
+/// Most anchors a filter holds.
+inline constexpr int kUwbMaxAnchors = 8;
+
+// ---- The paper's filter (eq. 22-26)
+// ---------------------------------------------------------------
+
+template <typename T>
+struct UwbPaperParams {
+  /// Initial covariance P_u0 = p0_var_m2 I (eq. 26) [m^2].
+  T p0_var_m2 = T(0.1);
+  /// Random-walk process noise added per round, Q = process_var_m2 I (eq. 22; not given) [m^2].
+  T process_var_m2 = T(0.01);
+  /// Range noise sigma, R = sigma^2 I (eq. 25; not given) [m].
+  T range_sigma_m = T(0.1);
+  /// The range model is invalid closer than this to an anchor [m].
+  T min_distance_m = T(1e-3);
+};
+
+template <typename T>
+struct UwbPaperState {
+  Vec3<T> p_nav_m = Vec3<T>::Zero();
+  Mat3<T> P_m2 = Mat3<T>::Identity();
+};
+
+template <typename T>
+class UwbPaperEkf {
+ public:
+  using Params = UwbPaperParams<T>;
+  using State = UwbPaperState<T>;
+
+  explicit UwbPaperEkf(const Params& params = Params{}) : params_(params) {}
+
+  /// Anchors of the system (at most kUwbMaxAnchors). False, and nothing changed, otherwise.
+  bool set_anchors(const UwbAnchor<T>* anchors, int n) {
+    if (n < 1 || n > kUwbMaxAnchors) return false;
+    for (int i = 0; i < n; ++i) anchors_[i] = anchors[i];
+    n_anchors_ = n;
+    return true;
+  }
+  int anchor_count() const { return n_anchors_; }
+
+  /// Starts at p0 with P = P_u0 (eq. 26).
+  void reset(const Vec3<T>& p0_nav_m) {
+    state_.p_nav_m = p0_nav_m;
+    state_.P_m2 = Mat3<T>::Identity() * params_.p0_var_m2;
+  }
+
+  /// One round: predict (eq. 22) then update with the ranges of the anchors whose have[i] is true
+  /// (eq. 23-25). diag (may be null) receives one entry per anchor. Returns how many were applied.
+  int update_round(const T* ranges_m, const bool* have, UwbUpdateDiag<T>* diag) {
+    state_.P_m2 += Mat3<T>::Identity() * params_.process_var_m2;  // eq. 22: random walk
+    const Vec3<T> x0 = state_.p_nav_m;
+    int applied = 0;
+    for (int i = 0; i < n_anchors_; ++i) {
+      UwbUpdateDiag<T> d;
+      if (have[i]) {
+        UwbAnchor<T> a = anchors_[i];
+        a.range_bias_m = T(0);  // the paper has no bias
+        const UwbRangePrediction<T> m =
+            predict_range(x0, a, params_.range_sigma_m, params_.min_distance_m);
+        if (m.valid && is_finite(ranges_m[i])) {
+          // Batch update linearised at x0 (eq. 25), run sequentially.
+          const T y = ranges_m[i] - m.range_m - (m.H_range_p * (state_.p_nav_m - x0))(0);
+          d.innovation_m = y;
+          d.innovation_var_m2 =
+              (m.H_range_p * state_.P_m2 * m.H_range_p.transpose())(0) + m.variance_m2;
+          d.status =
+              joseph_update<T, 3>(state_.p_nav_m, state_.P_m2, m.H_range_p, y, m.variance_m2);
+          d.rejected = d.status != UwbUpdateStatus::kApplied;
+          if (!d.rejected) ++applied;
+        } else {
+          d.rejected = true;
+          d.status = UwbUpdateStatus::kInvalidModel;
+        }
+      } else {
+        d.rejected = true;
+      }
+      if (diag != nullptr) diag[i] = d;
+    }
+    return applied;
+  }
+
+  const State& state() const { return state_; }
+  State& state() { return state_; }
+  const Params& params() const { return params_; }
+
+ private:
+  Params params_;
+  State state_;
+  UwbAnchor<T> anchors_[kUwbMaxAnchors];
+  int n_anchors_ = 0;
+};
+
+// ---- The robust filter
+// ----------------------------------------------------------------------------
+
+enum class UwbMotionModel : std::uint8_t {
+  kRandomWalk,        ///< p_k = p_{k-1} + w, velocity held at zero
+  kConstantVelocity,  ///< white-noise acceleration
+};
+
+template <typename T>
+struct UwbRobustParams {
+  UwbMotionModel motion = UwbMotionModel::kConstantVelocity;
+  /// Range noise sigma, R = sigma^2 [m]. Default 0.25 m: the clean-link spread of rcv_uwb is
+  /// 5-15 cm, plus a pose-dependent bias of +-0.15 m that is correlated over seconds; 0.25 m was
+  /// the best of 0.08-0.3 on rcv_uwb sequence 1 (README "UWB localization").
+  T range_sigma_m = T(0.25);
+  /// Random walk: position PSD, Q = q dt I [m^2/s].
+  T pos_psd_m2_s = T(0.05);
+  /// Constant velocity: acceleration PSD q, Q = q [dt^3/3, dt^2/2; dt^2/2, dt] [m^2/s^3].
+  /// Default 0.3: the best of 0.03-30 on rcv_uwb sequence 1 (a drone at ~0.5 m/s).
+  T acc_psd_m2_s3 = T(0.3);
+  /// Chi-square gate of the normalised innovation, 1 degree of freedom. 9 = 3 sigma (99.7 %).
+  T gate_chi2 = T(9);
+  /// Huber threshold on the normalised innovation [sigma]; beyond it R is inflated.
+  T huber_k = T(2);
+  /// Innovations beyond this are rejected whatever S is [m].
+  T max_innovation_m = T(1);
+  /// The range model is invalid closer than this to an anchor (tag at the anchor) [m].
+  T min_distance_m = T(0.02);
+  /// Initialisation: latest ranges of all anchors younger than this [s] ...
+  T init_window_s = T(0.5);
+  /// ... fitting the multilateration with at most this RMS residual [m].
+  T init_max_rms_m = T(0.25);
+  /// Initial standard deviations after (re-)initialisation [m], [m/s].
+  T init_pos_sigma_m = T(0.3);
+  T init_vel_sigma_m_s = T(0.5);
+  /// No accepted range for longer than this: re-initialise [s].
+  T max_gap_s = T(2);
+  /// This many consecutive rejected ranges: the filter lost track, re-initialise.
+  int reinit_after_rejections = 12;
+  /// This many consecutive rejections of one anchor while others are still accepted (the filter
+  /// may be sliding along a direction the remaining anchors do not see): try a multilateration
+  /// from the latest ranges; it replaces the state if it fits within init_max_rms_m, otherwise
+  /// tracking goes on as before.
+  int recheck_after_anchor_rejections = 5;
+  /// Weak-geometry guard for near-collinear anchors (all within collinear_tol_m of the line through
+  /// the two farthest apart): the tag may then rotate about that line without changing any range.
+  /// Every height_prior_period_s a pseudo-measurement "height along up = the anchors' mean height"
+  /// with sigma height_prior_sigma_m keeps the estimate at the anchors' height instead of letting
+  /// it drift along the unobservable direction (0 = off). Not applied for other geometries.
+  T collinear_tol_m = T(0.3);
+  T height_prior_sigma_m = T(0.5);
+  T height_prior_period_s = T(1);
+  /// Anchors within this of their plane count as coplanar: a state that leaves the height band is
+  /// then reflected through that plane (the mirror solution fits the ranges as well) instead of
+  /// being clamped [m].
+  T coplanar_tol_m = T(0.1);
+  /// Multilateration and the plausible-side / height band rules (see uwb_multilateration.hpp).
+  UwbMultilatParams<T> multilat{};
+};
+
+template <typename T>
+struct UwbRobustState {
+  VecN<T, 6> x = VecN<T, 6>::Zero();  ///< [p_nav_m (3), v_nav_m_s (3)]
+  MatN<T, 6> P = MatN<T, 6>::Identity();
+  bool initialised = false;
+  bool ever_initialised = false;
+  T since_accept_s = T(0);        ///< time since the last applied range [s]
+  T since_height_prior_s = T(0);  ///< time since the last height pseudo-measurement [s]
+  int reflections = 0;            ///< times the state was mirrored back into the height band
+  int consecutive_rejections = 0;
+  int initialisations = 0;                     ///< how many times (re-)initialised
+  int rejections_in_row[kUwbMaxAnchors] = {};  ///< per anchor, consecutive rejections
+  // Initialisation buffer: the latest range of every anchor and its age.
+  T last_range_m[kUwbMaxAnchors] = {};
+  T range_age_s[kUwbMaxAnchors] = {};
+  bool have_range[kUwbMaxAnchors] = {};
+};
+
+template <typename T>
+class UwbRobustEkf {
+ public:
+  using Params = UwbRobustParams<T>;
+  using State = UwbRobustState<T>;
+
+  explicit UwbRobustEkf(const Params& params = Params{}) : params_(params) {}
+
+  bool set_anchors(const UwbAnchor<T>* anchors, int n) {
+    if (n < 3 || n > kUwbMaxAnchors) return false;
+    for (int i = 0; i < n; ++i) anchors_[i] = anchors[i];
+    n_anchors_ = n;
+    state_ = State{};
+    fit_anchor_plane();
+    return true;
+  }
+  int anchor_count() const { return n_anchors_; }
+  const UwbAnchor<T>& anchor(int i) const { return anchors_[i]; }
+  /// The anchors' plane (through their centroid, normal oriented along up) and whether they are
+  /// coplanar within coplanar_tol_m.
+  const Vec3<T>& anchor_centroid() const { return centroid_; }
+  const Vec3<T>& anchor_plane_normal() const { return plane_normal_; }
+  bool anchors_coplanar() const { return coplanar_; }
+  bool anchors_collinear() const { return collinear_; }
+
+  /// Starts at a known position (e.g. a surveyed take-off point) with the initial covariance
+  /// instead of waiting for a multilateration; later re-initialisations use the last estimate to
+  /// break the mirror tie.
+  void start_at(const Vec3<T>& p_nav_m) {
+    reset();
+    initialise_at(p_nav_m);
+  }
+
+  /// Forgets the track (the next complete set of ranges initialises again).
+  void reset() { state_ = State{}; }
+
+  /// Advances by dt_s (time since the previous range, >= 0) and processes range_m from anchor k.
+  UwbUpdateDiag<T> step(T dt_s, int k, T range_m) {
+    UwbUpdateDiag<T> d;
+    d.rejected = true;
+    if (k < 0 || k >= n_anchors_ || !is_finite(dt_s) || dt_s < T(0) || !is_finite(range_m)) {
+      d.status = UwbUpdateStatus::kInvalidModel;
+      return d;
+    }
+    for (int i = 0; i < n_anchors_; ++i) state_.range_age_s[i] += dt_s;
+    state_.last_range_m[k] = range_m;
+    state_.range_age_s[k] = T(0);
+    state_.have_range[k] = true;
+
+    if (state_.initialised) {
+      predict(dt_s);
+      state_.since_accept_s += dt_s;
+      if (state_.since_accept_s > params_.max_gap_s) state_.initialised = false;  // lost: gap
+    }
+    if (!state_.initialised) {
+      try_initialise();
+      d.status = UwbUpdateStatus::kNotInitialised;
+      d.rejected = !state_.initialised;
+      if (state_.initialised) d.status = UwbUpdateStatus::kApplied;
+      return d;
+    }
+
+    const UwbRangePrediction<T> m =
+        predict_range(position(), anchors_[k], params_.range_sigma_m, params_.min_distance_m);
+    if (!m.valid) {
+      d.status = UwbUpdateStatus::kInvalidModel;
+      return d;
+    }
+    RowN<T, 6> h = RowN<T, 6>::Zero();
+    h.template head<3>() = m.H_range_p;
+    const T y = range_m - m.range_m;
+    const T s = (h * state_.P * h.transpose())(0) + m.variance_m2;
+    gate_and_weight(y, s, params_.gate_chi2, params_.huber_k, params_.max_innovation_m, d);
+    if (d.rejected) {
+      if (++state_.consecutive_rejections >= params_.reinit_after_rejections) {
+        state_.initialised = false;
+      } else if (++state_.rejections_in_row[k] >= params_.recheck_after_anchor_rejections) {
+        for (int i = 0; i < n_anchors_; ++i) state_.rejections_in_row[i] = 0;
+        try_initialise();  // replaces the state only if the ranges fit together
+      }
+      return d;
+    }
+    state_.rejections_in_row[k] = 0;
+    d.status = joseph_update<T, 6>(state_.x, state_.P, h, y, m.variance_m2 / d.weight);
+    d.rejected = d.status != UwbUpdateStatus::kApplied;
+    if (!d.rejected) {
+      state_.consecutive_rejections = 0;
+      state_.since_accept_s = T(0);
+      apply_height_prior(dt_s);
+      apply_height_band();
+    }
+    return d;
+  }
+
+  /// Time update by dt_s (CV: F = [I dt I; 0 I], white-noise acceleration; RW: P_pp += q dt).
+  void predict(T dt_s) {
+    if (params_.motion == UwbMotionModel::kConstantVelocity) {
+      MatN<T, 6> F = MatN<T, 6>::Identity();
+      F.template block<3, 3>(0, 3) = Mat3<T>::Identity() * dt_s;
+      state_.x = F * state_.x;
+      const T q = params_.acc_psd_m2_s3;
+      const T dt2 = dt_s * dt_s;
+      MatN<T, 6> Q = MatN<T, 6>::Zero();
+      Q.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (q * dt2 * dt_s / T(3));
+      Q.template block<3, 3>(0, 3) = Mat3<T>::Identity() * (q * dt2 / T(2));
+      Q.template block<3, 3>(3, 0) = Mat3<T>::Identity() * (q * dt2 / T(2));
+      Q.template block<3, 3>(3, 3) = Mat3<T>::Identity() * (q * dt_s);
+      state_.P = F * state_.P * F.transpose() + Q;
+    } else {
+      state_.P.template block<3, 3>(0, 0) += Mat3<T>::Identity() * (params_.pos_psd_m2_s * dt_s);
+    }
+    state_.P = symmetric(state_.P);
+  }
+
+  /// (M + M^T) / 2 through a temporary (assigning it to M directly would alias).
+  static MatN<T, 6> symmetric(const MatN<T, 6>& m) {
+    const MatN<T, 6> t = m.transpose();
+    return (m + t) * T(0.5);
+  }
+
+  Vec3<T> position() const { return state_.x.template head<3>(); }
+  Vec3<T> velocity() const { return state_.x.template tail<3>(); }
+  bool initialised() const { return state_.initialised; }
+  const State& state() const { return state_; }
+  State& state() { return state_; }
+  const Params& params() const { return params_; }
+
+ private:
+  void try_initialise() {
+    Vec3<T> a[kUwbMaxAnchors];
+    T r[kUwbMaxAnchors];
+    for (int i = 0; i < n_anchors_; ++i) {
+      if (!state_.have_range[i] || state_.range_age_s[i] > params_.init_window_s) return;
+      a[i] = anchors_[i].p_nav_m;
+      r[i] = state_.last_range_m[i] - anchors_[i].range_bias_m;
+      if (r[i] < T(0)) r[i] = T(0);
+    }
+    const Vec3<T> hint = position();
+    const UwbMultilatResult<T> fix = multilaterate<T, kUwbMaxAnchors>(
+        a, r, n_anchors_, params_.multilat, state_.ever_initialised ? &hint : nullptr);
+    if (!fix.valid || fix.rms_residual_m > params_.init_max_rms_m) return;
+    initialise_at(fix.p_nav_m);
+  }
+
+  void initialise_at(const Vec3<T>& p_nav_m) {
+    state_.x.setZero();
+    state_.x.template head<3>() = p_nav_m;
+    state_.P.setZero();
+    const T ps = params_.init_pos_sigma_m, vs = params_.init_vel_sigma_m_s;
+    state_.P.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (ps * ps);
+    if (params_.motion == UwbMotionModel::kConstantVelocity) {
+      state_.P.template block<3, 3>(3, 3) = Mat3<T>::Identity() * (vs * vs);
+    }
+    state_.initialised = true;
+    state_.ever_initialised = true;
+    state_.since_accept_s = T(0);
+    state_.consecutive_rejections = 0;
+    for (int i = 0; i < n_anchors_; ++i) state_.rejections_in_row[i] = 0;
+    ++state_.initialisations;
+  }
+
+  /// The anchors' plane: through the centroid, normal of the largest-area anchor triangle.
+  void fit_anchor_plane() {
+    const Vec3<T> up = params_.multilat.up_nav;
+    centroid_ = Vec3<T>::Zero();
+    for (int i = 0; i < n_anchors_; ++i) centroid_ += anchors_[i].p_nav_m;
+    centroid_ /= T(n_anchors_);
+    plane_normal_ = up;
+    T best(0);
+    for (int i = 0; i < n_anchors_; ++i) {
+      for (int j = i + 1; j < n_anchors_; ++j) {
+        for (int k = j + 1; k < n_anchors_; ++k) {
+          const Vec3<T> c = (anchors_[j].p_nav_m - anchors_[i].p_nav_m)
+                                .cross(Vec3<T>(anchors_[k].p_nav_m - anchors_[i].p_nav_m));
+          const T area = norm(c);
+          if (area > best) {
+            best = area;
+            plane_normal_ = c / area;
+          }
+        }
+      }
+    }
+    if (plane_normal_.dot(up) < T(0)) plane_normal_ = -plane_normal_;
+    // Collinearity: distances from the line through the two farthest-apart anchors.
+    int ia = 0, ib = 0;
+    T far(0);
+    for (int i = 0; i < n_anchors_; ++i) {
+      for (int j = i + 1; j < n_anchors_; ++j) {
+        const T dij = norm(Vec3<T>(anchors_[j].p_nav_m - anchors_[i].p_nav_m));
+        if (dij > far) {
+          far = dij;
+          ia = i;
+          ib = j;
+        }
+      }
+    }
+    collinear_ = true;
+    if (far > T(0)) {
+      const Vec3<T> dir = (anchors_[ib].p_nav_m - anchors_[ia].p_nav_m) / far;
+      for (int i = 0; i < n_anchors_; ++i) {
+        const Vec3<T> v = anchors_[i].p_nav_m - anchors_[ia].p_nav_m;
+        if (norm(Vec3<T>(v - dir * dir.dot(v))) > params_.collinear_tol_m) collinear_ = false;
+      }
+    }
+    coplanar_ = best > T(0);
+    for (int i = 0; i < n_anchors_; ++i) {
+      using std::abs;
+      if (abs(plane_normal_.dot(Vec3<T>(anchors_[i].p_nav_m - centroid_))) >
+          params_.coplanar_tol_m) {
+        coplanar_ = false;
+      }
+    }
+  }
+
+  /// The weak height prior (see UwbRobustParams::height_prior_sigma_m).
+  void apply_height_prior(T dt_s) {
+    state_.since_height_prior_s += dt_s;
+    if (!collinear_ || !(params_.height_prior_sigma_m > T(0)) ||
+        state_.since_height_prior_s < params_.height_prior_period_s) {
+      return;
+    }
+    state_.since_height_prior_s = T(0);
+    const Vec3<T> up = params_.multilat.up_nav;
+    RowN<T, 6> h = RowN<T, 6>::Zero();
+    h.template head<3>() = up.transpose();
+    const T y = up.dot(centroid_) - up.dot(position());
+    joseph_update<T, 6>(state_.x, state_.P, h, y,
+                        params_.height_prior_sigma_m * params_.height_prior_sigma_m);
+  }
+
+  /// Keeps the position in the plausible height band (degenerate-geometry guard): with coplanar
+  /// anchors a state outside the band is mirrored through the anchor plane when the mirror image
+  /// lies in the band (it explains the ranges as well); otherwise it is projected onto the band.
+  void apply_height_band() {
+    const Vec3<T> up = params_.multilat.up_nav;
+    const T hgt = up.dot(position());
+    T target = hgt;
+    if (hgt < params_.multilat.height_min_m) target = params_.multilat.height_min_m;
+    if (hgt > params_.multilat.height_max_m) target = params_.multilat.height_max_m;
+    if (target == hgt) return;
+    if (coplanar_) {
+      const Mat3<T> m = Mat3<T>::Identity() - (plane_normal_ * plane_normal_.transpose()) * T(2);
+      const Vec3<T> p_m = centroid_ + m * Vec3<T>(position() - centroid_);
+      const T hm = up.dot(p_m);
+      if (hm >= params_.multilat.height_min_m && hm <= params_.multilat.height_max_m) {
+        MatN<T, 6> mm = MatN<T, 6>::Zero();
+        mm.template block<3, 3>(0, 0) = m;
+        mm.template block<3, 3>(3, 3) = m;
+        state_.x.template head<3>() = p_m;
+        state_.x.template tail<3>() = m * velocity();
+        state_.P = mm * state_.P * mm.transpose();
+        state_.P = symmetric(state_.P);
+        ++state_.reflections;
+        return;
+      }
+    }
+    state_.x.template head<3>() += up * (target - hgt);
+    const T vu = up.dot(velocity());
+    if ((target > hgt && vu < T(0)) || (target < hgt && vu > T(0))) {
+      state_.x.template tail<3>() -= up * vu;
+    }
+  }
+
+  Params params_;
+  State state_;
+  UwbAnchor<T> anchors_[kUwbMaxAnchors];
+  int n_anchors_ = 0;
+  Vec3<T> centroid_ = Vec3<T>::Zero();
+  Vec3<T> plane_normal_ = Vec3<T>(T(0), T(0), T(1));
+  bool coplanar_ = false;
+  bool collinear_ = false;
+};
+
+}  // namespace bracelet::kernels

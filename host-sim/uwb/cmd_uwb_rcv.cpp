@@ -1,0 +1,298 @@
+// host-sim uwb-rcv / eval-uwb-rcv: the UWB filters on the rcv_uwb recordings.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "commands.hpp"
+#include "uwb/range_source.hpp"
+#include "uwb/rcv_data.hpp"
+#include "uwb/uwb_run.hpp"
+
+namespace bracelet::hostsim {
+namespace {
+
+const char kUwbRcvHelp[] =
+    "usage: host-sim uwb-rcv SEQDIR --out OUT.csv [--filter robust|paper] [--source "
+    "direct|ds-twr]\n"
+    "                        [--bias calib|none|METRES] [--motion cv|rw] [--diag DIAG.csv]\n"
+    "\n"
+    "Plays the ranges of an rcv_uwb sequence (anchor.yaml, anchor_K.csv, gt.csv) through the "
+    "range\n"
+    "source into a UWB filter and writes OUT.csv: header t_s,x,y,z, one row per filter update\n"
+    "(t_s UNIX seconds, the data's date-times read as UTC; x y z in the anchors' frame, m).\n"
+    "Prints the RMSE against the optical reference (x, y, z, horizontal, 3D) over the rows after\n"
+    "the first 15 s (the calibration segment), and what happened to the ranges (used,\n"
+    "down-weighted, rejected). The filters start at the reference position of the first range\n"
+    "(the known take-off point).\n"
+    "  --filter  robust (default) or paper (eq. 22-26, no bias, no gating)\n"
+    "  --source  direct (default): recorded range into the filter; ds-twr: through the virtual\n"
+    "            anchors and the tag's DS-TWR computation (when host-sim/radio provides it)\n"
+    "  --bias    0.25 (default): one value for all anchors [m]; calib: per anchor, mean of\n"
+    "            range - |p_ref - a| over the first 15 s of its ranges (residuals > 1 m left "
+    "out);\n"
+    "            none\n"
+    "  --motion  cv (default, constant velocity) or rw (random walk)\n"
+    "  --range-sigma M, --acc-psd Q, --pos-psd Q, --gate CHI2, --huber K, --height-sigma M,\n"
+    "  --calib-s S: override the robust filter's settings (defaults: see uwb_ekf.hpp, README)\n"
+    "  --diag    per-range diagnostics: t_s,anchor,range_m,truth_err_m,innovation_m,S_m2,\n"
+    "            test_ratio,weight,status\n";
+
+const char kEvalHelp[] =
+    "usage: host-sim eval-uwb-rcv [DATADIR] [--source direct|ds-twr]\n"
+    "\n"
+    "Runs the robust and the paper filter on DATADIR/sequence1..3 (default:\n"
+    "../shared/data/rcv_uwb) with one set of settings and prints their numbers side by side.\n";
+
+const char* status_name(kernels::UwbUpdateStatus s) {
+  switch (s) {
+    case kernels::UwbUpdateStatus::kApplied:
+      return "applied";
+    case kernels::UwbUpdateStatus::kRejectedGate:
+      return "rejected";
+    case kernels::UwbUpdateStatus::kInvalidModel:
+      return "invalid";
+    case kernels::UwbUpdateStatus::kNumericalFault:
+      return "fault";
+    case kernels::UwbUpdateStatus::kNotInitialised:
+      return "init";
+  }
+  return "?";
+}
+
+bool write_rows(const std::string& path, const UwbRunResult& res) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "uwb-rcv: cannot write %s\n", path.c_str());
+    return false;
+  }
+  std::fprintf(f, "t_s,x,y,z\n");
+  for (const UwbRunRow& r : res.rows) {
+    std::fprintf(f, "%.6f,%.4f,%.4f,%.4f\n", r.t_s, r.p_m.x(), r.p_m.y(), r.p_m.z());
+  }
+  const bool ok = std::fclose(f) == 0;
+  if (!ok) std::fprintf(stderr, "uwb-rcv: error writing %s\n", path.c_str());
+  return ok;
+}
+
+bool write_diag(const std::string& path, const UwbRunResult& res) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "uwb-rcv: cannot write %s\n", path.c_str());
+    return false;
+  }
+  std::fprintf(f, "t_s,anchor,range_m,truth_err_m,innovation_m,S_m2,test_ratio,weight,status\n");
+  for (const UwbRangeDiagRow& r : res.diag) {
+    std::fprintf(f, "%.6f,%d,%.3f,%.4f,%.4f,%.6f,%.3f,%.3f,%s\n", r.t_s, r.anchor + 1, r.range_m,
+                 r.truth_error_m, r.diag.innovation_m, r.diag.innovation_var_m2, r.diag.test_ratio,
+                 r.diag.weight, status_name(r.diag.status));
+  }
+  const bool ok = std::fclose(f) == 0;
+  if (!ok) std::fprintf(stderr, "uwb-rcv: error writing %s\n", path.c_str());
+  return ok;
+}
+
+void print_stats(const UwbRunStats& s) {
+  std::printf("  bias [m]:");
+  for (double b : s.bias_m) std::printf(" %.3f", b);
+  std::printf(
+      "\n  ranges %d: applied %d (down-weighted %d), rejected %d, invalid %d, before init %d",
+      s.ranges, s.applied, s.downweighted, s.rejected, s.invalid, s.not_initialised);
+  if (s.superseded > 0) std::printf(", superseded %d", s.superseded);
+  if (s.source_gaps > 0) std::printf(", source gaps %d", s.source_gaps);
+  std::printf("; (re)initialisations %d, reflections %d\n", s.initialisations, s.reflections);
+  std::printf("  ranges > 1 m off: %d, used at full weight %d, used down-weighted %d\n", s.off_1m,
+              s.off_1m_full_weight, s.off_1m_used - s.off_1m_full_weight);
+  std::printf(
+      "  RMSE [m] over %d rows: x %.3f  y %.3f  z %.3f  horizontal %.3f  3D %.3f"
+      "  (max horizontal error %.3f)%s\n",
+      s.n_eval, s.rmse_x, s.rmse_y, s.rmse_z, s.rmse_h, s.rmse_3d, s.max_h_err,
+      s.finite ? "" : "  NON-FINITE OUTPUT");
+}
+
+bool parse_source(const std::string& v, UwbRunOptions& opt) {
+  if (v == "direct") {
+    opt.source = nullptr;
+    opt.source_name = "direct";
+    return true;
+  }
+  if (v == "ds-twr") {
+    std::string why;
+    if (!make_ds_twr_source(opt.source, why)) {
+      std::fprintf(stderr, "--source ds-twr: %s\n", why.c_str());
+      return false;
+    }
+    opt.source_name = "ds-twr";
+    return true;
+  }
+  std::fprintf(stderr, "unknown source '%s' (direct, ds-twr)\n", v.c_str());
+  return false;
+}
+
+}  // namespace
+
+int cmd_uwb_rcv(int argc, char** argv) {
+  UwbRunOptions opt = default_uwb_rcv_options();
+  std::string seq_dir, out, diag;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUwbRcvHelp, stdout);
+      return 0;
+    }
+    if ((a == "--out" || a == "--filter" || a == "--source" || a == "--bias" || a == "--motion" ||
+         a == "--diag") &&
+        !has_value) {
+      std::fprintf(stderr, "uwb-rcv: %s needs a value\n", a.c_str());
+      return 2;
+    }
+    if (a == "--out") {
+      out = argv[++i];
+    } else if (a == "--diag") {
+      diag = argv[++i];
+    } else if (a == "--filter") {
+      const std::string v = argv[++i];
+      if (v == "robust") {
+        opt.filter = UwbFilterKind::kRobust;
+      } else if (v == "paper") {
+        opt.filter = UwbFilterKind::kPaper;
+      } else {
+        std::fprintf(stderr, "uwb-rcv: unknown filter '%s' (robust, paper)\n", v.c_str());
+        return 2;
+      }
+    } else if (a == "--source") {
+      if (!parse_source(argv[++i], opt)) return 2;
+    } else if (a == "--motion") {
+      const std::string v = argv[++i];
+      if (v == "cv") {
+        opt.robust.motion = kernels::UwbMotionModel::kConstantVelocity;
+      } else if (v == "rw") {
+        opt.robust.motion = kernels::UwbMotionModel::kRandomWalk;
+      } else {
+        std::fprintf(stderr, "uwb-rcv: unknown motion model '%s' (cv, rw)\n", v.c_str());
+        return 2;
+      }
+    } else if (a == "--range-sigma" || a == "--acc-psd" || a == "--pos-psd" || a == "--gate" ||
+               a == "--huber" || a == "--calib-s" || a == "--height-sigma") {
+      if (!has_value) {
+        std::fprintf(stderr, "uwb-rcv: %s needs a value\n", a.c_str());
+        return 2;
+      }
+      const std::string v = argv[++i];
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(x >= 0.0 && x < 1e3)) {
+        std::fprintf(stderr, "uwb-rcv: %s: '%s' is not a number in [0, 1000)\n", a.c_str(),
+                     v.c_str());
+        return 2;
+      }
+      if (a == "--range-sigma") opt.robust.range_sigma_m = x;
+      if (a == "--acc-psd") opt.robust.acc_psd_m2_s3 = x;
+      if (a == "--pos-psd") opt.robust.pos_psd_m2_s = x;
+      if (a == "--gate") opt.robust.gate_chi2 = x;
+      if (a == "--huber") opt.robust.huber_k = x;
+      if (a == "--calib-s") opt.calib_s = x;
+      if (a == "--height-sigma") opt.robust.height_prior_sigma_m = x;
+    } else if (a == "--bias") {
+      const std::string v = argv[++i];
+      if (v == "calib") {
+        opt.bias = UwbBiasMode::kCalibrate;
+      } else if (v == "none") {
+        opt.bias = UwbBiasMode::kNone;
+      } else {
+        char* end = nullptr;
+        const double b = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end != '\0' || !(b > -5.0 && b < 5.0)) {
+          std::fprintf(stderr, "uwb-rcv: --bias: '%s' is not calib, none or metres in (-5, 5)\n",
+                       v.c_str());
+          return 2;
+        }
+        opt.bias = UwbBiasMode::kFixed;
+        opt.bias_fixed_m = b;
+      }
+    } else if (!a.empty() && a[0] == '-') {
+      std::fprintf(stderr, "uwb-rcv: unknown option '%s'\n\n%s", a.c_str(), kUwbRcvHelp);
+      return 2;
+    } else if (seq_dir.empty()) {
+      seq_dir = a;
+    } else {
+      std::fprintf(stderr, "uwb-rcv: more than one SEQDIR ('%s')\n", a.c_str());
+      return 2;
+    }
+  }
+  if (seq_dir.empty() || out.empty()) {
+    std::fputs(kUwbRcvHelp, stderr);
+    return 2;
+  }
+  RcvSequence seq;
+  std::string err;
+  if (!load_rcv_sequence(seq_dir, seq, err)) {
+    std::fprintf(stderr, "uwb-rcv: %s\n", err.c_str());
+    return 1;
+  }
+  const UwbRunResult res = run_uwb_rcv(seq, opt);
+  std::printf("uwb-rcv %s: filter %s, source %s, %zu anchors, %zu ranges\n", seq_dir.c_str(),
+              opt.filter == UwbFilterKind::kRobust ? "robust" : "paper", opt.source_name.c_str(),
+              seq.anchors_m.size(), seq.ranges.size());
+  print_stats(res.stats);
+  if (!write_rows(out, res)) return 1;
+  if (!diag.empty() && !write_diag(diag, res)) return 1;
+  std::printf("  wrote %zu rows to %s\n", res.rows.size(), out.c_str());
+  return res.stats.finite ? 0 : 1;
+}
+
+int cmd_eval_uwb_rcv(int argc, char** argv) {
+  std::string data_dir = "../shared/data/rcv_uwb";
+  UwbRunOptions base = default_uwb_rcv_options();
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kEvalHelp, stdout);
+      return 0;
+    } else if (a == "--source" && i + 1 < argc) {
+      if (!parse_source(argv[++i], base)) return 2;
+    } else if (!a.empty() && a[0] == '-') {
+      std::fprintf(stderr, "eval-uwb-rcv: unknown option '%s'\n\n%s", a.c_str(), kEvalHelp);
+      return 2;
+    } else {
+      data_dir = a;
+    }
+  }
+  std::printf("eval-uwb-rcv %s (source %s; settings chosen on sequence1, sequences 2-3 held out)\n",
+              data_dir.c_str(), base.source_name.c_str());
+  std::printf("%-10s %-7s %5s %6s %6s %6s %6s %6s %7s %5s %5s %5s %6s\n", "sequence", "filter",
+              "rows", "x", "y", "z", "horiz", "3D", "maxhor", "rej", "dwt", ">1m", ">1mfw");
+  bool all_ok = true;
+  for (int k = 1; k <= 3; ++k) {
+    const std::string dir = data_dir + "/sequence" + std::to_string(k);
+    RcvSequence seq;
+    std::string err;
+    if (!load_rcv_sequence(dir, seq, err)) {
+      std::fprintf(stderr, "eval-uwb-rcv: %s\n", err.c_str());
+      return 1;
+    }
+    for (int variant = 0; variant < 3; ++variant) {
+      UwbRunOptions opt = base;
+      opt.filter = variant == 2 ? UwbFilterKind::kPaper : UwbFilterKind::kRobust;
+      if (variant == 1) opt.bias = UwbBiasMode::kCalibrate;
+      const char* name = variant == 0 ? "robust" : (variant == 1 ? "rob-cal" : "paper");
+      const UwbRunResult res = run_uwb_rcv(seq, opt);
+      const UwbRunStats& s = res.stats;
+      std::printf("%-10s %-7s %5d %6.3f %6.3f %6.3f %6.3f %6.3f %7.3f %5d %5d %5d %6d%s\n",
+                  ("sequence" + std::to_string(k)).c_str(), name, s.n_eval, s.rmse_x, s.rmse_y,
+                  s.rmse_z, s.rmse_h, s.rmse_3d, s.max_h_err, s.rejected, s.downweighted, s.off_1m,
+                  s.off_1m_full_weight, s.finite ? "" : " NON-FINITE");
+      all_ok = all_ok && s.finite;
+    }
+  }
+  std::printf(
+      "RMSE in m over the rows after the first 15 s. robust: the robust filter, one bias 0.25 m;\n"
+      "rob-cal: the same with per-anchor biases from the first 15 s and the reference; paper:\n"
+      "eq. 22-26, no bias, no gate. rej = ranges gated out, dwt = used down-weighted, >1m = "
+      "ranges\n"
+      "more than 1 m off the truth (after bias), >1mfw = of these used at full weight.\n");
+  return all_ok ? 0 : 1;
+}
+
+}  // namespace bracelet::hostsim

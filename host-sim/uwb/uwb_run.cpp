@@ -1,0 +1,187 @@
+#include "uwb/uwb_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "bracelet/kernels/uwb_bias.hpp"
+
+namespace bracelet::hostsim {
+namespace {
+
+using kernels::UwbAnchor;
+using kernels::UwbUpdateDiag;
+using kernels::UwbUpdateStatus;
+
+void count(const UwbUpdateDiag<double>& d, double truth_err, UwbRunStats& s) {
+  const bool off = std::abs(truth_err) > 1.0;
+  if (off) ++s.off_1m;
+  switch (d.status) {
+    case UwbUpdateStatus::kApplied:
+      ++s.applied;
+      if (d.weight < 1.0) ++s.downweighted;
+      if (off) {
+        ++s.off_1m_used;
+        if (d.weight >= 1.0) ++s.off_1m_full_weight;
+      }
+      break;
+    case UwbUpdateStatus::kRejectedGate:
+      ++s.rejected;
+      break;
+    case UwbUpdateStatus::kNotInitialised:
+      ++s.not_initialised;
+      break;
+    case UwbUpdateStatus::kInvalidModel:
+    case UwbUpdateStatus::kNumericalFault:
+      ++s.invalid;
+      break;
+  }
+}
+
+std::vector<double> estimate_bias(const RcvSequence& seq, const UwbRunOptions& opt,
+                                  double& calib_end_s) {
+  const size_t n = seq.anchors_m.size();
+  std::vector<double> bias(n, 0.0);
+  calib_end_s = -std::numeric_limits<double>::infinity();
+  if (opt.bias == UwbBiasMode::kFixed) std::fill(bias.begin(), bias.end(), opt.bias_fixed_m);
+  if (opt.bias != UwbBiasMode::kCalibrate) return bias;
+  std::vector<double> first(n, std::numeric_limits<double>::quiet_NaN());
+  std::vector<kernels::UwbBiasEstimator<double>> est(n);
+  for (const RcvRange& r : seq.ranges) {
+    const size_t k = static_cast<size_t>(r.anchor);
+    if (std::isnan(first[k])) first[k] = r.t_s;
+    if (r.t_s > first[k] + opt.calib_s) continue;
+    est[k].add(r.range_m, r.p_ref_m, seq.anchors_m[k]);
+    calib_end_s = std::max(calib_end_s, r.t_s);
+  }
+  for (size_t k = 0; k < n; ++k) bias[k] = est[k].bias_m();
+  return bias;
+}
+
+void evaluate(const RcvSequence& seq, const UwbRunOptions& opt, UwbRunResult& res) {
+  UwbRunStats& s = res.stats;
+  double sx = 0, sy = 0, sz = 0;
+  for (const UwbRunRow& row : res.rows) {
+    if (!row.p_m.allFinite()) s.finite = false;
+    if (row.t_s <= s.eval_from_s) continue;
+    Eigen::Vector3d ref;
+    if (!reference_at(seq.gt, row.t_s, opt.ref_max_gap_s, ref)) continue;
+    const Eigen::Vector3d e = row.p_m - ref;
+    sx += e.x() * e.x();
+    sy += e.y() * e.y();
+    sz += e.z() * e.z();
+    s.max_h_err = std::max(s.max_h_err, std::hypot(e.x(), e.y()));
+    ++s.n_eval;
+  }
+  if (s.n_eval > 0) {
+    const double n = s.n_eval;
+    s.rmse_x = std::sqrt(sx / n);
+    s.rmse_y = std::sqrt(sy / n);
+    s.rmse_z = std::sqrt(sz / n);
+    s.rmse_h = std::sqrt((sx + sy) / n);
+    s.rmse_3d = std::sqrt((sx + sy + sz) / n);
+  }
+}
+
+}  // namespace
+
+UwbRunOptions default_uwb_rcv_options() {
+  return UwbRunOptions{};
+}
+
+UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
+  UwbRunResult res;
+  UwbRunStats& st = res.stats;
+  const int n = static_cast<int>(seq.anchors_m.size());
+  double calib_end = 0;
+  const UwbRunOptions& o = opt;
+  std::vector<double> bias = estimate_bias(seq, o, calib_end);
+  if (o.filter == UwbFilterKind::kPaper) std::fill(bias.begin(), bias.end(), 0.0);
+  st.bias_m = bias;
+  // Evaluated after the first calib_s seconds in every mode, so that the modes compare on the
+  // same rows (the calibration mode must not be scored on its own calibration segment).
+  st.eval_from_s = std::max(calib_end, seq.ranges.front().t_s + o.calib_s);
+
+  std::vector<UwbAnchor<double>> anchors(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    anchors[static_cast<size_t>(i)].p_nav_m = seq.anchors_m[static_cast<size_t>(i)];
+    anchors[static_cast<size_t>(i)].range_bias_m = bias[static_cast<size_t>(i)];
+  }
+
+  kernels::UwbRobustEkf<double> robust(o.robust);
+  kernels::UwbPaperEkf<double> paper(o.paper);
+  robust.set_anchors(anchors.data(), n);
+  if (o.start_hint) robust.start_at(seq.ranges.front().p_ref_m);
+  paper.set_anchors(anchors.data(), n);
+  bool paper_init = false;
+  std::vector<double> round_range(static_cast<size_t>(n), 0.0);
+  std::vector<double> round_t(static_cast<size_t>(n), 0.0);
+  std::vector<double> round_err(static_cast<size_t>(n), 0.0);
+  bool have[kernels::kUwbMaxAnchors] = {};
+
+  double t_prev = seq.ranges.front().t_s;
+  for (const RcvRange& r : seq.ranges) {
+    double range = r.range_m;
+    if (o.source && !o.source(r, range)) {
+      ++st.source_gaps;
+      continue;
+    }
+    ++st.ranges;
+    const size_t k = static_cast<size_t>(r.anchor);
+    const double truth_err = range - bias[k] - (r.p_ref_m - seq.anchors_m[k]).norm();
+    if (o.filter == UwbFilterKind::kRobust) {
+      const double dt = std::max(0.0, r.t_s - t_prev);
+      t_prev = r.t_s;
+      const UwbUpdateDiag<double> d = robust.step(dt, r.anchor, range);
+      count(d, truth_err, st);
+      res.diag.push_back({r.t_s, r.anchor, range, truth_err, d});
+      if (d.status == UwbUpdateStatus::kApplied) res.rows.push_back({r.t_s, robust.position()});
+      continue;
+    }
+    // The paper's filter: one round = a fresh range from every anchor, updated together.
+    if (have[k]) ++st.superseded;
+    round_range[k] = range;
+    round_t[k] = r.t_s;
+    round_err[k] = truth_err;
+    have[k] = true;
+    bool complete = true;
+    for (int i = 0; i < n; ++i) complete = complete && have[i];
+    if (!complete) continue;
+    if (!paper_init) {
+      // The paper does not say how it starts: from the same multilateration as the robust filter.
+      std::vector<Eigen::Vector3d> a(seq.anchors_m.begin(), seq.anchors_m.end());
+      const Eigen::Vector3d hint = seq.ranges.front().p_ref_m;
+      const auto fix = kernels::multilaterate<double, kernels::kUwbMaxAnchors>(
+          a.data(), round_range.data(), n, o.robust.multilat, o.start_hint ? &hint : nullptr);
+      if (fix.valid) {
+        paper.reset(fix.p_nav_m);
+        paper_init = true;
+        ++st.initialisations;
+      }
+      for (int i = 0; i < n; ++i) {
+        UwbUpdateDiag<double> d;
+        d.status = UwbUpdateStatus::kNotInitialised;
+        count(d, round_err[static_cast<size_t>(i)], st);
+        have[i] = false;
+      }
+      continue;
+    }
+    UwbUpdateDiag<double> d[kernels::kUwbMaxAnchors];
+    paper.update_round(round_range.data(), have, d);
+    for (int i = 0; i < n; ++i) {
+      const size_t ui = static_cast<size_t>(i);
+      count(d[i], round_err[ui], st);
+      res.diag.push_back({round_t[ui], i, round_range[ui], round_err[ui], d[i]});
+      have[i] = false;
+    }
+    res.rows.push_back({r.t_s, paper.state().p_nav_m});
+  }
+  if (o.filter == UwbFilterKind::kRobust) {
+    st.initialisations = robust.state().initialisations;
+    st.reflections = robust.state().reflections;
+  }
+  evaluate(seq, o, res);
+  return res;
+}
+
+}  // namespace bracelet::hostsim

@@ -1,0 +1,3 @@
+bracelet_add_test(test_uwb
+  SOURCES test_uwb_kernels.cpp test_uwb_filters.cpp test_rcv_data.cpp
+  LIBS bracelet_hostsim bracelet_kernels)
