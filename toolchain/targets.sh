@@ -65,17 +65,19 @@ log "aarch64 build ($A64): host-sim, bracelet"
 mkdir -p "$A64/pkgconfig"
 A64_PC=$(cd "$A64/pkgconfig" && pwd)
 # libmatio-dev:arm64 cannot be installed beside libmatio-dev:amd64 (libhdf5-dev conflicts); the
-# arm64 runtime library (libmatio11:arm64) and the host's architecture-independent headers suffice.
+# arm64 runtime library (libmatio11:arm64) and the host's architecture-independent headers suffice:
+# a matio.pc without paths, and the library given to pkg_check_modules' cache entry directly.
 cat >"$A64/pkgconfig/matio.pc" <<EOF
 Name: matio
 Description: libmatio11:arm64 runtime, headers of the host's libmatio-dev
 Version: 1.5.23
-Libs: /usr/lib/aarch64-linux-gnu/libmatio.so.11
+Libs: -lmatio
 Cflags:
 EOF
 PKG_CONFIG_LIBDIR="$A64_PC:/usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig" \
   cmake -S . -B "$A64" -DCMAKE_TOOLCHAIN_FILE=toolchain/aarch64-linux-gnu.cmake \
-  -DBRACELET_WERROR=ON -DBRACELET_BUILD_HOST_SIM=ON -DCMAKE_BUILD_TYPE=Release >/dev/null
+  -DBRACELET_WERROR=ON -DBRACELET_BUILD_HOST_SIM=ON -DCMAKE_BUILD_TYPE=Release \
+  -Dpkgcfg_lib_MATIO_matio=/usr/lib/aarch64-linux-gnu/libmatio.so.11 >/dev/null
 a64_targets=(host-sim)
 if grep -q '^LIBGPIOD_FOUND:INTERNAL=1' "$A64/CMakeCache.txt"; then a64_targets+=(bracelet); fi
 cmake --build "$A64" -j"$JOBS" --target "${a64_targets[@]}" >/dev/null
