@@ -23,7 +23,7 @@ namespace {
 
 const char kHelp[] =
     "usage: host-sim eval-broad [DIR] [--json OUT.json] [--filters F1,F2] [--scalars S1,S2]\n"
-    "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--best-params P]\n"
+    "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--rate HZ] [--best-params P]\n"
     "\n"
     "Runs the filters on every trial (*.mat) in DIR (default ../shared/data/broad) and prints the\n"
     "total, heading and inclination RMSE [deg] per trial and per group of DIR/trials.json (when\n"
@@ -33,6 +33,7 @@ const char kHelp[] =
     "  --beta      one gain for all filters [rad/s] (default: the filters' default, 0.08)\n"
     "  --beta-grid several gains: each filter at each gain; prints the mean total RMSE per gain\n"
     "  --6d        no magnetometer (inclination is the measure that matters then)\n"
+    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate)\n"
     "  --best-params name=value,...  overrides of the best filter's parameters (OrientEskfParams,\n"
     "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n";
 
@@ -83,6 +84,7 @@ int cmd_eval_broad(int argc, char** argv) {
   std::vector<double> betas = {0.08};
   bool six_d = false;
   bool dir_set = false;
+  double rate_hz = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -114,6 +116,13 @@ int cmd_eval_broad(int argc, char** argv) {
       }
     } else if (a == "--6d") {
       six_d = true;
+    } else if (a == "--rate") {
+      const std::string v = value();
+      rate_hz = std::strtod(v.c_str(), nullptr);
+      if (!(rate_hz > 0)) {
+        std::fprintf(stderr, "eval-broad: --rate '%s' is not a positive number\n", v.c_str());
+        return 2;
+      }
     } else if (a == "--best-params") {
       best_params = value();
       std::string err;
@@ -209,6 +218,7 @@ int cmd_eval_broad(int argc, char** argv) {
       ++failures;
       continue;
     }
+    if (rate_hz > 0) rec = resample(rec, rate_hz);
     if (!rec.has_reference()) {
       std::fprintf(stderr, "eval-broad: %s: no opt_quat reference, skipped\n", path.c_str());
       ++failures;
