@@ -16,5 +16,6 @@ int cmd_eval_uwb_rcv(int argc, char** argv);
 int cmd_uwb_static(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_eval_arm(int argc, char** argv);
+int cmd_eval_fusion(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

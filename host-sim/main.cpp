@@ -36,6 +36,8 @@ const Command kCommands[] = {
     {"simulate", cmd_simulate, "simulate --motion 1|2|3 --profile paper [--seed N] --out DIR"},
     {"eval-arm", cmd_eval_arm,
      "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb [--init-from-reference]"},
+    {"eval-fusion", cmd_eval_fusion,
+     "eval-fusion [DIR ...] [--simulate] [--seeds N,..] [--nlos P] [--mag-disturbance UT] [--smooth]"},
 };
 
 void print_usage(std::FILE* f) {

@@ -1,0 +1,793 @@
+// ArmFusion: one tightly coupled error-state Kalman filter over the whole arm (method `best`,
+// issue 8). Not in the paper (Shi et al. 2023); the paper's filters are imu_uwb.hpp.
+//
+// ---- Design note -------------------------------------------------------------------------------
+// Why one filter. The paper runs a Madgwick filter and a position KF per segment, with UWB
+//   positions as measurements; its position block never corrects orientation (eq. 31 drops dp/dq)
+//   and its gain decays to nothing (no position process noise). But on an arm the unit positions
+//   are not free: they are the forward kinematics of two orientations and one shoulder position
+//   (arm_model.hpp). Estimating exactly those, and nothing else, makes every measurement correct
+//   what it physically depends on: a range to the forearm tag corrects the forearm and upper-arm
+//   orientations (heading included, which is what keeps heading right indoors when the
+//   magnetometer cannot be trusted) and the shoulder.
+// State (nominal): q_nav_ua, q_nav_fa (segment -> nav), gyro biases b_ua, b_fa (body, rad/s),
+//   accelerometer biases ba_ua, ba_fa (body, m/s^2), magnetometer hard-iron residuals bm_ua, bm_fa
+//   (body, uT), shoulder position s (nav, m), and per tag and anchor a range bias c (m; residual
+//   antenna delay: the simulator has 3 cm per tag and anchor, real DW1000 links 0.2-0.3 m before
+//   calibration). Error state (35): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
+//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8)]. Why the sensor biases: a 20 mg
+//   accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg heading error, i.e.
+//   1-2 cm at the wrist, the largest errors left once UWB holds the chain; both are body-fixed, so
+//   as the arm turns they become visible to the ranges (host-sim/fusion/README.md: the `paper`
+//   profile with and without them). A nav-frame attitude
+//   error makes the tilt measurement act on dth_x, dth_y and the magnetometer on dth_z only.
+//   Segment and lever-arm lengths are not states: they are measured once (arm.json) to a few mm,
+//   and as states they would be nearly unobservable from 5 cm ranges.
+// Propagation (100 Hz): q <- q (x) Exp((w - b) dt) with the mid-point rate of two gyro samples;
+//   dth' = dth - C(q) db dt (F = I + two 3x3 blocks, applied to P block-wise, O(N^2));
+//   Q: angle random walk (gyro noise plus what the model lacks: 1 % scale and cross-axis errors),
+//   bias random walk, shoulder random walk (sway, slow), range-bias random walk (tiny).
+// Measurements, each a scalar update through arm_fusion_update() (Joseph form, see below):
+//   - Ranges, tightly coupled: r = |tag(s, q_ua, q_fa) - anchor| + c (uwb_range_model.hpp's
+//     predict_range for the range and its direction), tag through the arm model and the tag lever
+//     arm, at the range's own time stamp: the segment orientations are rotated back by the gyro
+//     over the range's age (t_tick - t_range < one tick), so a 1 m/s tag is not 1 cm off.
+//     Chi-square gate, Huber down-weighting and an absolute bound (uwb_update.hpp's
+//     gate_and_weight): NLOS excesses (0.3-3 m) fail the gate and are counted, never applied.
+//   - Accelerometer tilt: u = normalise(C(q) f - a_lin), with a_lin the unit's linear acceleration
+//     predicted through the chain from the gyros (shoulder fixed: centripetal w x (w x r) plus
+//     tangential dw/dt x r, elbow then forearm). The measurement is u_xy = 0 (H = -[u]x rows x, y).
+//     Disturbance handling: R = r_acc (1 + (| |f - C^T a_lin| - g | / acc_dev_scale)^2); rejected
+//     beyond acc_reject_m_s2 (impacts).
+//   - Magnetometer heading: m_nav = C(q) m, heading atan2(m_nav_x, m_nav_y) = 0 (reference field in
+//     the y-z plane, paper eq. 15), H = -e_z on that segment's dth (the magnetometer never touches
+//     inclination). Disturbance detection: field norm and sine of the dip against a reference
+//     (learnt at reset), rejected beyond mag_norm_tol / mag_dip_tol; and heading consistency: the
+//     heading innovation low-passed over mag_innov_tau_s, rejected beyond mag_innov_tol_rad. A
+//     disturbance at right angles to the field changes norm and dip only to second order, but the
+//     heading it gives drifts away from the one the ranges hold through the chain. Chi-square gate.
+//   - Elbow: a hinge plus pronation/supination. q_ua^* (x) q_fa = Rx(flexion) Rz(pronation), so
+//     the forearm's long axis seen from the upper arm has no x component: the pseudo-measurement
+//     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error).
+// Update. One shared scalar update for all of the above: Joseph form evaluated as products with a
+//   sparse h, (I - k h) P (I - k h)^T + k r k^T, in O(N^2) instead of uwb_update.hpp's O(N^3)
+//   joseph_update (35 states, ~10 updates per tick), then symmetrised, finiteness- and
+//   sign-checked, rolled back on a fault; equality with joseph_update is tested. The error is
+//   injected into the nominal state after every scalar update (so the next is linearised at the
+//   corrected state).
+// Fixed point. The class compiles and runs for fx::fixed_t (kernels_check_fusion.cpp,
+//   tests/arm_fusion): the per-tick variances of the gyro-bias, shoulder and range-bias random
+//   walks (4e-12, 4e-10, 1e-10) are below Q11.20's 9.5e-7 resolution and round to zero (those
+//   states become constants), the attitude noise is one LSB per tick. On the test's 20 s
+//   synthetic motion it tracks within a millimetre of double; it has not been evaluated on the
+//   one-minute simulated trials. Double and float are the evaluated scalars.
+// Smoother. arm_fusion_rts() (arm_fusion_smoother.hpp) runs Rauch-Tung-Striebel backwards over the
+//   same model from per-tick records.
+// Pure: no heap, no I/O, no exceptions.
+#pragma once
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "bracelet/kernels/arm_model.hpp"
+#include "bracelet/kernels/quaternion.hpp"
+#include "bracelet/kernels/scalar.hpp"
+#include "bracelet/kernels/uwb_range_model.hpp"
+#include "bracelet/kernels/uwb_update.hpp"
+
+namespace bracelet::kernels {
+
+/// Error-state layout (indices into the 35-vector).
+struct ArmFusionIdx {
+  static constexpr int kAttUa = 0;       ///< dth_ua, nav frame [rad]
+  static constexpr int kAttFa = 3;       ///< dth_fa, nav frame [rad]
+  static constexpr int kBiasUa = 6;      ///< db_ua, gyro bias, body frame [rad/s]
+  static constexpr int kBiasFa = 9;      ///< db_fa [rad/s]
+  static constexpr int kAccBiasUa = 12;  ///< dba_ua, accelerometer bias, body frame [m/s^2]
+  static constexpr int kAccBiasFa = 15;  ///< dba_fa [m/s^2]
+  static constexpr int kMagBiasUa = 18;  ///< dbm_ua, magnetometer hard iron, body frame [uT]
+  static constexpr int kMagBiasFa = 21;  ///< dbm_fa [uT]
+  static constexpr int kShoulder = 24;   ///< ds, nav frame [m]
+  static constexpr int kRangeBias = 27;  ///< dc[tag * kAnchors + anchor] [m]
+  static constexpr int kAnchors = 4;
+  static constexpr int kTags = 2;
+  static constexpr int kN = kRangeBias + kAnchors * kTags;
+  static constexpr int att(Segment s) { return s == Segment::kUpperArm ? kAttUa : kAttFa; }
+  static constexpr int bias(Segment s) { return s == Segment::kUpperArm ? kBiasUa : kBiasFa; }
+  static constexpr int acc_bias(Segment s) {
+    return s == Segment::kUpperArm ? kAccBiasUa : kAccBiasFa;
+  }
+  static constexpr int mag_bias(Segment s) {
+    return s == Segment::kUpperArm ? kMagBiasUa : kMagBiasFa;
+  }
+};
+inline constexpr int kArmFusionN = ArmFusionIdx::kN;
+
+template <typename T>
+using FusionVec = Eigen::Matrix<T, kArmFusionN, 1>;
+template <typename T>
+using FusionRow = Eigen::Matrix<T, 1, kArmFusionN>;
+template <typename T>
+using FusionMat = Eigen::Matrix<T, kArmFusionN, kArmFusionN>;
+
+template <typename T>
+struct ArmFusionParams {
+  /// Sample period of the propagation [s]. Default 0.01 s: the node's 100 Hz loop.
+  T sample_period_s = T(0.01);
+  // ---- process noise
+  /// Angle random walk [rad/s/sqrt(Hz)]. Default 1e-2: the MPU9250's 1.7e-4 plus the unmodelled
+  /// 1 % scale and 0.7 % cross-axis errors at ~1 rad/s. All defaults of this struct were chosen
+  /// on simulated seeds 1-2 of the `paper` profile (host-sim/fusion/README.md) and evaluated on
+  /// others.
+  T gyr_noise_rad_s_rt_hz = T(1e-2);
+  /// Gyro bias random walk [rad/s^2/sqrt(Hz)]. Default 2e-5 (Gauss-Markov 0.005 dps, tau 100 s).
+  T gyr_bias_rw_rad_s2_rt_hz = T(2e-5);
+  /// Shoulder random walk [m/sqrt(s)]. Default 2e-4: the shoulder of a standing subject moves by
+  /// mm over a minute (the `paper` profile has none); larger sway needs a larger value.
+  T shoulder_rw_m_rt_s = T(2e-4);
+  /// Range-bias random walk [m/sqrt(s)]. Default 1e-4 (antenna delay drifts with temperature).
+  T range_bias_rw_m_rt_s = T(1e-4);
+  // ---- initial standard deviations (reset())
+  T att0_sigma_rad = T(0.05);      ///< [rad], about 3 deg (acc/mag or mocap initial pose)
+  T bias0_sigma_rad_s = T(0.003);  ///< [rad/s], after the still-period mean
+  /// [m] around arm.json's shoulder_nominal_m: the nominal is a measurement (3 mm: a marker or a
+  /// calibration pose); the range biases are not separable from a free shoulder at 5 cm ranges.
+  T shoulder0_sigma_m = T(0.003);
+  T range_bias0_sigma_m = T(0.05);  ///< [m] residual bias after the antenna-delay calibration
+  /// false: the range biases are held at their reset value (their covariance stays 0).
+  bool estimate_range_bias = true;
+  /// Accelerometer bias: initial sigma [m/s^2] (MPU9250 zero-g offset +-60 mg as 3 sigma) and
+  /// random walk [m/s^2/sqrt(s)]; false: held at zero.
+  T acc_bias0_sigma_m_s2 = T(0.2);
+  T acc_bias_rw_m_s2_rt_s = T(1e-4);
+  bool estimate_acc_bias = true;
+  /// Magnetometer hard-iron residual: initial sigma [uT] and random walk [uT/sqrt(s)]; false:
+  /// held at zero.
+  T mag_bias0_sigma_uT = T(2);
+  T mag_bias_rw_uT_rt_s = T(0.01);
+  bool estimate_mag_bias = true;
+  // ---- UWB ranges
+  T range_sigma_m = T(0.06);           ///< range noise [m] (DW1000 5-10 cm)
+  T range_gate_chi2 = T(9);            ///< chi-square gate, 1 dof (3 sigma)
+  T range_huber_k = T(2);              ///< Huber threshold [sigma]
+  T range_max_innovation_m = T(0.25);  ///< innovations beyond this are rejected [m]
+  T min_distance_m = T(0.05);          ///< range model invalid this close to an anchor [m]
+  // ---- accelerometer tilt
+  T gravity_m_s2 = T(9.81);  ///< [m/s^2]
+  /// Direction noise of the unit up vector [-]. Default 0.1: not the sensor's white noise (1e-3)
+  /// but what makes 100 correlated samples a second (scale, cross-axis, unmodelled acceleration)
+  /// count as little as they are worth.
+  T acc_sigma = T(0.1);
+  T acc_dev_scale_m_s2 = T(0.3);          ///< R grows with (| |a| - g | / this)^2 [m/s^2]
+  T acc_reject_m_s2 = T(3);               ///< | |a| - g | beyond this: not used [m/s^2]
+  T acc_gate_chi2 = T(16);                ///< chi-square gate per component
+  T acc_huber_k = T(2);                   ///< Huber threshold [sigma]
+  bool acc_compensate_kinematics = true;  ///< subtract the chain's predicted linear acceleration
+  // ---- magnetometer heading
+  bool use_magnetometer = true;
+  /// Heading noise [rad]. Default 0.3: per sample, at 100 Hz, for errors that are correlated
+  /// (soft iron 1 %, the residual of the hard-iron state), so that the ranges hold heading.
+  T mag_sigma_rad = T(0.3);
+  T mag_norm_tol = T(0.08);  ///< | |m| / |m_ref| - 1 | beyond this: disturbed [-]
+  T mag_dip_tol = T(0.06);   ///< |sin dip - sin dip_ref| beyond this: disturbed [-]
+  T mag_gate_chi2 = T(9);    ///< chi-square gate on the heading innovation
+  T mag_huber_k = T(2);      ///< Huber threshold [sigma]
+  /// Heading consistency: the heading innovation low-passed with this time constant [s] ...
+  T mag_innov_tau_s = T(2);
+  /// ... beyond this the field is taken as disturbed [rad]. A disturbance at right angles to the
+  /// field barely changes its norm and dip (second order), but the heading it gives drifts away
+  /// from the one the ranges hold through the chain.
+  T mag_innov_tol_rad = T(0.03);
+  // ---- elbow constraint
+  bool use_elbow_constraint = true;
+  T elbow_sigma_rad = T(0.03);  ///< [rad]: carrying angle, mounting error
+};
+
+/// Nominal state (the error state is zero between updates).
+template <typename T>
+struct ArmFusionNominal {
+  Quat<T> q_nav_ua = quat_identity<T>();
+  Quat<T> q_nav_fa = quat_identity<T>();
+  Vec3<T> b_ua_rad_s = Vec3<T>::Zero();
+  Vec3<T> b_fa_rad_s = Vec3<T>::Zero();
+  Vec3<T> ba_ua_m_s2 = Vec3<T>::Zero();  ///< accelerometer biases [m/s^2]
+  Vec3<T> ba_fa_m_s2 = Vec3<T>::Zero();
+  Vec3<T> bm_ua_uT = Vec3<T>::Zero();  ///< magnetometer hard-iron offsets [uT]
+  Vec3<T> bm_fa_uT = Vec3<T>::Zero();
+  Vec3<T> shoulder_nav_m = Vec3<T>::Zero();
+  Eigen::Matrix<T, ArmFusionIdx::kAnchors * ArmFusionIdx::kTags, 1> range_bias_m =
+      Eigen::Matrix<T, ArmFusionIdx::kAnchors * ArmFusionIdx::kTags, 1>::Zero();
+
+  const Quat<T>& q(Segment s) const { return s == Segment::kUpperArm ? q_nav_ua : q_nav_fa; }
+  Quat<T>& q(Segment s) { return s == Segment::kUpperArm ? q_nav_ua : q_nav_fa; }
+  const Vec3<T>& b(Segment s) const { return s == Segment::kUpperArm ? b_ua_rad_s : b_fa_rad_s; }
+  const Vec3<T>& ba(Segment s) const { return s == Segment::kUpperArm ? ba_ua_m_s2 : ba_fa_m_s2; }
+  const Vec3<T>& bm(Segment s) const { return s == Segment::kUpperArm ? bm_ua_uT : bm_fa_uT; }
+};
+
+/// Counters and the latest diagnostics (Fusion's flags, filterpy's y/S).
+struct ArmFusionCounters {
+  std::uint32_t ranges_applied = 0, ranges_rejected = 0, ranges_invalid = 0;
+  std::uint32_t acc_applied = 0, acc_rejected = 0;
+  std::uint32_t mag_applied = 0, mag_disturbed = 0, mag_gated = 0;
+  std::uint32_t elbow_applied = 0;
+  std::uint32_t numerical_faults = 0, gyr_skipped = 0;
+};
+
+template <typename T>
+struct ArmFusionState {
+  ArmFusionNominal<T> x;
+  FusionMat<T> P = FusionMat<T>::Identity();
+  Vec3<T> gyr_prev_ua_rad_s = Vec3<T>::Zero();  ///< raw gyro of the previous tick
+  Vec3<T> gyr_prev_fa_rad_s = Vec3<T>::Zero();
+  Vec3<T> w_nav_ua_rad_s = Vec3<T>::Zero();  ///< latest bias-corrected rate, nav frame
+  Vec3<T> w_nav_fa_rad_s = Vec3<T>::Zero();
+  Vec3<T> dw_nav_ua_rad_s2 = Vec3<T>::Zero();  ///< latest angular acceleration, nav frame
+  Vec3<T> dw_nav_fa_rad_s2 = Vec3<T>::Zero();
+  bool has_prev_gyr = false;
+  T mag_ref_norm_uT = T(0);      ///< reference field norm [uT]; 0 = learn from the first sample
+  T mag_ref_sin_dip = T(0);      ///< reference sine of the dip (positive: field points down) [-]
+  T mag_innov_lp_ua_rad = T(0);  ///< low-passed heading innovations [rad]
+  T mag_innov_lp_fa_rad = T(0);
+  ArmFusionCounters counters;
+};
+
+/// The two off-identity blocks of one propagation's F = I + G: d dth / d db = -C(q) dt per
+/// segment (kept for the smoother).
+template <typename T>
+struct ArmFusionTransition {
+  Mat3<T> F_att_bias_ua = Mat3<T>::Zero();
+  Mat3<T> F_att_bias_fa = Mat3<T>::Zero();
+};
+
+/// A scalar measurement model: prediction, sparse-by-use H, R, validity (STYLE.md).
+template <typename T>
+struct FusionScalarModel {
+  T predicted = T(0);
+  FusionRow<T> H = FusionRow<T>::Zero();
+  T variance = T(0);
+  bool valid = false;
+};
+
+// ---- Small rotation helpers --------------------------------------------------------------------
+
+template <typename T>
+inline Mat3<T> skew(const Vec3<T>& v) {
+  Mat3<T> m;
+  m << T(0), -v(2), v(1), v(2), T(0), -v(0), -v(1), v(0), T(0);
+  return m;
+}
+
+/// Exp of a rotation vector as a quaternion, by series (|phi| <= 1 rad: error < 1e-8), no
+/// transcendental functions (usable for every scalar).
+template <typename T>
+inline Quat<T> fusion_quat_exp(const Vec3<T>& phi_rad) {
+  const Vec3<T> h = phi_rad * T(0.5);
+  const T h2 = h.dot(h);
+  const T c = T(1) - h2 * (T(0.5) - h2 * (T(1.0 / 24.0) - h2 * T(1.0 / 720.0)));
+  const T s = T(1) - h2 * (T(1.0 / 6.0) - h2 * (T(1.0 / 120.0) - h2 * T(1.0 / 5040.0)));
+  return quat_normalized(Quat<T>(c, s * h(0), s * h(1), s * h(2)));
+}
+
+/// atan2(y, x): std::atan2 for double and float; for fixed point a polynomial, |error| < 1.1e-5
+/// rad (Abramowitz & Stegun 4.4.49 on the octant).
+template <typename T>
+inline T fusion_atan2(T y, T x) {
+  if constexpr (!fx::is_fixed_v<T>) {
+    using std::atan2;
+    return atan2(y, x);
+  }
+  const T ay = y < T(0) ? -y : y, ax = x < T(0) ? -x : x;
+  if (ay == T(0) && ax == T(0)) return T(0);
+  const bool swap = ay > ax;
+  const T t = swap ? ax / ay : ay / ax;
+  const T t2 = t * t;
+  T a = t * (T(0.9998660) +
+             t2 * (T(-0.3302995) + t2 * (T(0.1801410) + t2 * (T(-0.0851330) + t2 * T(0.0208351)))));
+  if (swap) a = T(1.5707963267948966) - a;
+  if (x < T(0)) a = T(3.141592653589793) - a;
+  return y < T(0) ? -a : a;
+}
+
+/// x (+) dx: the error state injected into the nominal state.
+template <typename T>
+inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const FusionVec<T>& dx) {
+  using I = ArmFusionIdx;
+  ArmFusionNominal<T> o = x;
+  o.q_nav_ua = quat_normalized(
+      quat_mul(fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kAttUa))), x.q_nav_ua));
+  o.q_nav_fa = quat_normalized(
+      quat_mul(fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kAttFa))), x.q_nav_fa));
+  o.b_ua_rad_s += dx.template segment<3>(I::kBiasUa);
+  o.b_fa_rad_s += dx.template segment<3>(I::kBiasFa);
+  o.ba_ua_m_s2 += dx.template segment<3>(I::kAccBiasUa);
+  o.ba_fa_m_s2 += dx.template segment<3>(I::kAccBiasFa);
+  o.bm_ua_uT += dx.template segment<3>(I::kMagBiasUa);
+  o.bm_fa_uT += dx.template segment<3>(I::kMagBiasFa);
+  o.shoulder_nav_m += dx.template segment<3>(I::kShoulder);
+  o.range_bias_m += dx.template segment<I::kAnchors * I::kTags>(I::kRangeBias);
+  return o;
+}
+
+/// a (-) b: the error state dx with a = b (+) dx (attitude by the small-angle log, |dth| << 1).
+template <typename T>
+inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusionNominal<T>& b) {
+  using I = ArmFusionIdx;
+  FusionVec<T> dx;
+  auto att = [](const Quat<T>& qa, const Quat<T>& qb) {
+    Quat<T> e = quat_mul(qa, quat_conj(qb));
+    if (e(0) < T(0)) e = -e;
+    // Log by atan2 of |v| and w (exact for any angle below pi).
+    const Vec3<T> v(e(1), e(2), e(3));
+    const T n = norm(v);
+    if (!(n > T(0))) return Vec3<T>(Vec3<T>::Zero());
+    return Vec3<T>(v * (T(2) * fusion_atan2(n, e(0)) / n));
+  };
+  dx.template segment<3>(I::kAttUa) = att(a.q_nav_ua, b.q_nav_ua);
+  dx.template segment<3>(I::kAttFa) = att(a.q_nav_fa, b.q_nav_fa);
+  dx.template segment<3>(I::kBiasUa) = a.b_ua_rad_s - b.b_ua_rad_s;
+  dx.template segment<3>(I::kBiasFa) = a.b_fa_rad_s - b.b_fa_rad_s;
+  dx.template segment<3>(I::kAccBiasUa) = a.ba_ua_m_s2 - b.ba_ua_m_s2;
+  dx.template segment<3>(I::kAccBiasFa) = a.ba_fa_m_s2 - b.ba_fa_m_s2;
+  dx.template segment<3>(I::kMagBiasUa) = a.bm_ua_uT - b.bm_ua_uT;
+  dx.template segment<3>(I::kMagBiasFa) = a.bm_fa_uT - b.bm_fa_uT;
+  dx.template segment<3>(I::kShoulder) = a.shoulder_nav_m - b.shoulder_nav_m;
+  dx.template segment<I::kAnchors * I::kTags>(I::kRangeBias) = a.range_bias_m - b.range_bias_m;
+  return dx;
+}
+
+// ---- Measurement models (pure functions of the nominal state; Jacobians tested by FD) ---------
+
+/// Range from `tag` to `anchor` (index 0..3) a time `age_s` before the state's time, the segment
+/// orientations rotated back by the bias-corrected body rates w = gyr - b over age_s.
+/// r = |tag - a| + c[tag][anchor]; tag = s + C_ua' v_ua (upper arm) or
+/// s + C_ua' [0 0 -L_ua] + C_fa' v_fa (forearm), C' = C(q (x) Exp(-w age)), v = unit offset +
+/// tag lever arm. H: -[C' v]x on dth, I on ds, 1 on dc, and through the back-rotation on db
+/// (d/db (Exp((b - w_raw) age) v) = -age [R' v]x, first order in the back-rotation angle).
+template <typename T>
+inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
+                                               const ArmFusionNominal<T>& x, Segment tag,
+                                               int anchor_index, const UwbAnchor<T>& anchor,
+                                               const Vec3<T>& gyr_ua_rad_s,
+                                               const Vec3<T>& gyr_fa_rad_s, T age_s, T sigma_m,
+                                               T min_distance_m) {
+  using I = ArmFusionIdx;
+  FusionScalarModel<T> m;
+  const Vec3<T> w_ua = gyr_ua_rad_s - x.b_ua_rad_s, w_fa = gyr_fa_rad_s - x.b_fa_rad_s;
+  const Quat<T> dq_ua = fusion_quat_exp(Vec3<T>(w_ua * (-age_s)));
+  const Quat<T> dq_fa = fusion_quat_exp(Vec3<T>(w_fa * (-age_s)));
+  const Mat3<T> R_ua = quat_to_rotmat(dq_ua), R_fa = quat_to_rotmat(dq_fa);
+  const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
+  Vec3<T> p = x.shoulder_nav_m;
+  // Lever vectors in the (back-rotated) segment frames.
+  Vec3<T> v_ua, v_fa = Vec3<T>::Zero();
+  if (tag == Segment::kUpperArm) {
+    v_ua = arm.upper_arm.offset_m + arm.upper_arm.tag_offset_m;
+  } else {
+    v_ua = Vec3<T>(T(0), T(0), -arm.upper_arm_length_m);
+    v_fa = arm.forearm.offset_m + arm.forearm.tag_offset_m;
+  }
+  const Vec3<T> rv_ua = R_ua * v_ua, rv_fa = R_fa * v_fa;
+  const Vec3<T> n_ua = C_ua * rv_ua, n_fa = C_fa * rv_fa;  // nav-frame lever vectors
+  p += n_ua;
+  if (tag == Segment::kForearm) p += n_fa;
+  UwbAnchor<T> a = anchor;
+  a.range_bias_m = x.range_bias_m(static_cast<int>(tag) * I::kAnchors + anchor_index);
+  const UwbRangePrediction<T> r = predict_range(p, a, sigma_m, min_distance_m);  // eq. 23-24
+  if (!r.valid || !is_finite(age_s)) return m;
+  const Eigen::Matrix<T, 1, 3> u = r.H_range_p;
+  m.predicted = r.range_m;
+  m.variance = r.variance_m2;
+  m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua));
+  m.H.template segment<3>(I::kBiasUa) = -(u * C_ua * skew(rv_ua)) * age_s;
+  if (tag == Segment::kForearm) {
+    m.H.template segment<3>(I::kAttFa) = -(u * skew(n_fa));
+    m.H.template segment<3>(I::kBiasFa) = -(u * C_fa * skew(rv_fa)) * age_s;
+  }
+  m.H.template segment<3>(I::kShoulder) = u;
+  m.H(I::kRangeBias + static_cast<int>(tag) * I::kAnchors + anchor_index) = T(1);
+  m.valid = true;
+  return m;
+}
+
+/// Tilt: w = C(q) (f - b_a), v = w - a_lin, u = v / |v| (gravity's direction, up); the model
+/// predicts u_x (component 0) or u_y (component 1), the measurement is 0.
+/// H = (I - u u^T) / |v| (-[w]x) on dth and (I - u u^T) / |v| (-C) on b_a, row `component`.
+/// a_lin_nav_m_s2 is an input (the chain's prediction), not a function of the state here.
+template <typename T>
+inline FusionScalarModel<T> fusion_tilt_model(const ArmFusionNominal<T>& x, Segment seg,
+                                              const Vec3<T>& acc_m_s2,
+                                              const Vec3<T>& a_lin_nav_m_s2, int component,
+                                              T variance) {
+  FusionScalarModel<T> m;
+  const Mat3<T> C = quat_to_rotmat(x.q(seg));
+  const Vec3<T> w = C * Vec3<T>(acc_m_s2 - x.ba(seg));
+  const Vec3<T> v = w - a_lin_nav_m_s2;
+  Vec3<T> u;
+  if (!normalize_into(v, u)) return m;
+  const T vn = norm(v);
+  m.predicted = u(component);
+  const Mat3<T> D = (Mat3<T>::Identity() - u * u.transpose()) / vn;
+  const Eigen::Matrix<T, 1, 3> d = D.row(component);
+  m.H.template segment<3>(ArmFusionIdx::att(seg)) = -(d * skew(w));
+  m.H.template segment<3>(ArmFusionIdx::acc_bias(seg)) = -(d * C);
+  m.variance = variance;
+  m.valid = true;
+  return m;
+}
+
+/// Heading of the measured field in the nav frame, atan2(h_x, h_y) of h = C(q) (m - b_m) (0 for
+/// the true orientation). H = -e_z on the segment's dth: the x and y columns are left zero on
+/// purpose (the magnetometer must not tilt the estimate; the z column is the exact derivative,
+/// tested); on b_m, [h_y, -h_x, 0] / (h_x^2 + h_y^2) (-C).
+template <typename T>
+inline FusionScalarModel<T> fusion_heading_model(const ArmFusionNominal<T>& x, Segment seg,
+                                                 const Vec3<T>& mag_uT, T variance) {
+  FusionScalarModel<T> m;
+  const Mat3<T> C = quat_to_rotmat(x.q(seg));
+  const Vec3<T> h = C * Vec3<T>(mag_uT - x.bm(seg));
+  const T hn = norm(Vec3<T>(h(0), h(1), T(0)));
+  if (!(hn > T(0)) || !all_finite(h)) return m;
+  m.predicted = fusion_atan2(h(0), h(1));
+  m.H(ArmFusionIdx::att(seg) + 2) = T(-1);
+  const Eigen::Matrix<T, 1, 3> dh(h(1) / hn / hn, -h(0) / hn / hn, T(0));
+  m.H.template segment<3>(ArmFusionIdx::mag_bias(seg)) = -(dh * C);
+  m.variance = variance;
+  m.valid = true;
+  return m;
+}
+
+/// Elbow hinge + pronation: h = (C_ua e_x) . (C_fa e_z), 0 for q_ua^* q_fa = Rx(a) Rz(b).
+/// H = -(b x a) on dth_ua, (b x a) on dth_fa with a = C_ua e_x, b = C_fa e_z.
+template <typename T>
+inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, T variance) {
+  using I = ArmFusionIdx;
+  FusionScalarModel<T> m;
+  const Vec3<T> a = quat_rotate(x.q_nav_ua, Vec3<T>(T(1), T(0), T(0)));
+  const Vec3<T> b = quat_rotate(x.q_nav_fa, Vec3<T>(T(0), T(0), T(1)));
+  const Vec3<T> bxa = b.cross(a);
+  m.predicted = a.dot(b);
+  m.H.template segment<3>(I::kAttUa) = -bxa.transpose();
+  m.H.template segment<3>(I::kAttFa) = bxa.transpose();
+  m.variance = variance;
+  m.valid = all_finite(a) && all_finite(b);
+  return m;
+}
+
+// ---- The shared update -------------------------------------------------------------------------
+
+/// Scalar Joseph-form update P+ = (I - k h) P (I - k h)^T + k r k^T, evaluated as products in
+/// O(N^2): P1 = P - k (h P), P+ = P1 - (P1 h^T) k^T + r k k^T; symmetrised, checked (finite,
+/// non-negative diagonal), rolled back on a fault. dx receives k y. Same result as uwb_update.hpp's
+/// joseph_update (tested).
+template <typename T, int N>
+inline UwbUpdateStatus joseph_update_rank1(VecN<T, N>& dx, MatN<T, N>& P, const RowN<T, N>& h, T y,
+                                           T r) {
+  if (!is_finite(y) || !is_finite(r) || !(r > T(0)) || !all_finite(h)) {
+    return UwbUpdateStatus::kNumericalFault;
+  }
+  const VecN<T, N> ph = P * h.transpose();
+  const T s = h.dot(ph.transpose()) + r;
+  if (!(s > T(0)) || !is_finite(s)) return UwbUpdateStatus::kNumericalFault;
+  const VecN<T, N> k = ph / s;
+  const RowN<T, N> hp = ph.transpose();  // h P (P symmetric)
+  MatN<T, N> p1 = P - k * hp;
+  const VecN<T, N> p1h = p1 * h.transpose();
+  MatN<T, N> p_new = p1 - p1h * k.transpose() + (k * r) * k.transpose();
+  p_new = (p_new + p_new.transpose()) * T(0.5);
+  const VecN<T, N> dx_new = dx + k * y;
+  if (!all_finite(dx_new) || !all_finite(p_new)) return UwbUpdateStatus::kNumericalFault;
+  for (int i = 0; i < N; ++i) {
+    if (p_new(i, i) < T(0)) return UwbUpdateStatus::kNumericalFault;
+  }
+  dx = dx_new;
+  P = p_new;
+  return UwbUpdateStatus::kApplied;
+}
+
+// ---- The filter --------------------------------------------------------------------------------
+
+template <typename T>
+class ArmFusion {
+ public:
+  using Params = ArmFusionParams<T>;
+  using State = ArmFusionState<T>;
+  using Idx = ArmFusionIdx;
+
+  ArmFusion(const ArmParams<T>& arm, const Params& params) : arm_(arm), params_(params) {}
+
+  const Params& params() const { return params_; }
+  const ArmParams<T>& arm() const { return arm_; }
+  const State& state() const { return state_; }
+  State& state() { return state_; }
+
+  /// The four anchors (index = anchor id - 1). False, nothing changed, for n != 4.
+  bool set_anchors(const UwbAnchor<T>* anchors, int n) {
+    if (n != Idx::kAnchors) return false;
+    for (int i = 0; i < n; ++i) anchors_[i] = anchors[i];
+    return true;
+  }
+
+  /// Starts from orientations, gyro biases and the nominal shoulder (arm.shoulder_nav_m), with
+  /// the initial covariance of Params. mag_ref_uT: a clean field sample in the body frame of
+  /// q_nav_ua (e.g. the still-period mean) for the disturbance reference; zero = learn from the
+  /// first magnetometer sample.
+  void reset(const Quat<T>& q_nav_ua, const Quat<T>& q_nav_fa, const Vec3<T>& b_ua_rad_s,
+             const Vec3<T>& b_fa_rad_s, const Vec3<T>& mag_ref_uT = Vec3<T>::Zero()) {
+    state_ = State{};
+    state_.x.q_nav_ua = quat_normalized(q_nav_ua);
+    state_.x.q_nav_fa = quat_normalized(q_nav_fa);
+    state_.x.b_ua_rad_s = b_ua_rad_s;
+    state_.x.b_fa_rad_s = b_fa_rad_s;
+    state_.x.shoulder_nav_m = arm_.shoulder_nav_m;
+    for (int i = 0; i < Idx::kAnchors * Idx::kTags; ++i) {
+      state_.x.range_bias_m(i) = anchors_[i % Idx::kAnchors].range_bias_m;
+    }
+    FusionVec<T> d = FusionVec<T>::Zero();
+    const T a2 = params_.att0_sigma_rad * params_.att0_sigma_rad;
+    const T b2 = params_.bias0_sigma_rad_s * params_.bias0_sigma_rad_s;
+    const T s2 = params_.shoulder0_sigma_m * params_.shoulder0_sigma_m;
+    const T c2 = params_.estimate_range_bias
+                     ? params_.range_bias0_sigma_m * params_.range_bias0_sigma_m
+                     : T(0);
+    for (int i = 0; i < 6; ++i) d(i) = a2;
+    const T ba2 = params_.estimate_acc_bias
+                      ? params_.acc_bias0_sigma_m_s2 * params_.acc_bias0_sigma_m_s2
+                      : T(0);
+    const T bm2 =
+        params_.estimate_mag_bias ? params_.mag_bias0_sigma_uT * params_.mag_bias0_sigma_uT : T(0);
+    for (int i = Idx::kBiasUa; i < Idx::kAccBiasUa; ++i) d(i) = b2;
+    for (int i = Idx::kAccBiasUa; i < Idx::kMagBiasUa; ++i) d(i) = ba2;
+    for (int i = Idx::kMagBiasUa; i < Idx::kShoulder; ++i) d(i) = bm2;
+    for (int i = Idx::kShoulder; i < Idx::kRangeBias; ++i) d(i) = s2;
+    for (int i = Idx::kRangeBias; i < kArmFusionN; ++i) d(i) = c2;
+    state_.P = d.asDiagonal();
+    if (all_finite(mag_ref_uT) && norm(mag_ref_uT) > T(0)) set_mag_reference(q_nav_ua, mag_ref_uT);
+  }
+
+  /// One propagation over sample_period_s with the raw gyro samples of this tick (mid-point rate
+  /// with the previous tick's samples). transition (may be null) receives F's blocks.
+  void propagate(const Vec3<T>& gyr_ua_rad_s, const Vec3<T>& gyr_fa_rad_s,
+                 ArmFusionTransition<T>* transition = nullptr) {
+    if (!all_finite(gyr_ua_rad_s) || !all_finite(gyr_fa_rad_s)) {
+      ++state_.counters.gyr_skipped;
+      return;
+    }
+    const T dt = params_.sample_period_s;
+    const Vec3<T> prev_ua = state_.has_prev_gyr ? state_.gyr_prev_ua_rad_s : gyr_ua_rad_s;
+    const Vec3<T> prev_fa = state_.has_prev_gyr ? state_.gyr_prev_fa_rad_s : gyr_fa_rad_s;
+    const Vec3<T> w_ua = (prev_ua + gyr_ua_rad_s) * T(0.5) - state_.x.b_ua_rad_s;
+    const Vec3<T> w_fa = (prev_fa + gyr_fa_rad_s) * T(0.5) - state_.x.b_fa_rad_s;
+    // F blocks at the mid-interval orientation (first order: the start one).
+    const Mat3<T> G_ua = quat_to_rotmat(state_.x.q_nav_ua) * (-dt);
+    const Mat3<T> G_fa = quat_to_rotmat(state_.x.q_nav_fa) * (-dt);
+    state_.x.q_nav_ua =
+        quat_normalized(quat_mul(state_.x.q_nav_ua, fusion_quat_exp(Vec3<T>(w_ua * dt))));
+    state_.x.q_nav_fa =
+        quat_normalized(quat_mul(state_.x.q_nav_fa, fusion_quat_exp(Vec3<T>(w_fa * dt))));
+    // Nav-frame rates and angular accelerations for the kinematic acceleration model.
+    const Vec3<T> wn_ua =
+        quat_rotate(state_.x.q_nav_ua, Vec3<T>(gyr_ua_rad_s - state_.x.b_ua_rad_s));
+    const Vec3<T> wn_fa =
+        quat_rotate(state_.x.q_nav_fa, Vec3<T>(gyr_fa_rad_s - state_.x.b_fa_rad_s));
+    if (state_.has_prev_gyr) {
+      state_.dw_nav_ua_rad_s2 = (wn_ua - state_.w_nav_ua_rad_s) / dt;
+      state_.dw_nav_fa_rad_s2 = (wn_fa - state_.w_nav_fa_rad_s) / dt;
+    }
+    state_.w_nav_ua_rad_s = wn_ua;
+    state_.w_nav_fa_rad_s = wn_fa;
+    state_.gyr_prev_ua_rad_s = gyr_ua_rad_s;
+    state_.gyr_prev_fa_rad_s = gyr_fa_rad_s;
+    state_.has_prev_gyr = true;
+
+    // P = F P F^T + Q with F = I + G (G: rows of dth, columns of db), block-wise.
+    FusionMat<T>& P = state_.P;
+    P.template middleRows<3>(Idx::kAttUa) += G_ua * P.template middleRows<3>(Idx::kBiasUa);
+    P.template middleRows<3>(Idx::kAttFa) += G_fa * P.template middleRows<3>(Idx::kBiasFa);
+    P.template middleCols<3>(Idx::kAttUa) +=
+        P.template middleCols<3>(Idx::kBiasUa) * G_ua.transpose();
+    P.template middleCols<3>(Idx::kAttFa) +=
+        P.template middleCols<3>(Idx::kBiasFa) * G_fa.transpose();
+    const T qa = params_.gyr_noise_rad_s_rt_hz * params_.gyr_noise_rad_s_rt_hz * dt;
+    const T qb = params_.gyr_bias_rw_rad_s2_rt_hz * params_.gyr_bias_rw_rad_s2_rt_hz * dt;
+    const T qs = params_.shoulder_rw_m_rt_s * params_.shoulder_rw_m_rt_s * dt;
+    const T qc = params_.estimate_range_bias
+                     ? params_.range_bias_rw_m_rt_s * params_.range_bias_rw_m_rt_s * dt
+                     : T(0);
+    for (int i = 0; i < 6; ++i) P(i, i) += qa;
+    const T qba = params_.estimate_acc_bias
+                      ? params_.acc_bias_rw_m_s2_rt_s * params_.acc_bias_rw_m_s2_rt_s * dt
+                      : T(0);
+    const T qbm = params_.estimate_mag_bias
+                      ? params_.mag_bias_rw_uT_rt_s * params_.mag_bias_rw_uT_rt_s * dt
+                      : T(0);
+    for (int i = Idx::kBiasUa; i < Idx::kAccBiasUa; ++i) P(i, i) += qb;
+    for (int i = Idx::kAccBiasUa; i < Idx::kMagBiasUa; ++i) P(i, i) += qba;
+    for (int i = Idx::kMagBiasUa; i < Idx::kShoulder; ++i) P(i, i) += qbm;
+    for (int i = Idx::kShoulder; i < Idx::kRangeBias; ++i) P(i, i) += qs;
+    for (int i = Idx::kRangeBias; i < kArmFusionN; ++i) P(i, i) += qc;
+    P = (P + P.transpose()) * T(0.5);
+    if (transition != nullptr) {
+      transition->F_att_bias_ua = G_ua;
+      transition->F_att_bias_fa = G_fa;
+    }
+  }
+
+  /// The chain's prediction of a unit's linear acceleration (nav frame), from the latest rates and
+  /// angular accelerations, the shoulder taken as fixed.
+  Vec3<T> predicted_linear_acc(Segment seg) const {
+    const State& s = state_;
+    const Vec3<T> r_ua = quat_rotate(s.x.q_nav_ua, arm_.upper_arm.offset_m);
+    auto point_acc = [](const Vec3<T>& w, const Vec3<T>& dw, const Vec3<T>& r) {
+      return Vec3<T>(dw.cross(r) + w.cross(Vec3<T>(w.cross(r))));
+    };
+    if (seg == Segment::kUpperArm) return point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_ua);
+    const Vec3<T> r_e = quat_rotate(s.x.q_nav_ua, Vec3<T>(T(0), T(0), -arm_.upper_arm_length_m));
+    const Vec3<T> r_fa = quat_rotate(s.x.q_nav_fa, arm_.forearm.offset_m);
+    return Vec3<T>(point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_e) +
+                   point_acc(s.w_nav_fa_rad_s, s.dw_nav_fa_rad_s2, r_fa));
+  }
+
+  /// Accelerometer tilt of one segment (specific force, sensor = segment frame). Returns the
+  /// number of components applied (0-2).
+  int update_accelerometer(Segment seg, const Vec3<T>& acc_m_s2) {
+    using std::abs;
+    if (!all_finite(acc_m_s2) || !(norm(acc_m_s2) > T(0))) {
+      ++state_.counters.acc_rejected;
+      return 0;
+    }
+    const Vec3<T> a_lin =
+        params_.acc_compensate_kinematics ? predicted_linear_acc(seg) : Vec3<T>(Vec3<T>::Zero());
+    const Vec3<T> v = quat_rotate(state_.x.q(seg), Vec3<T>(acc_m_s2 - state_.x.ba(seg))) - a_lin;
+    const T dev = abs(norm(v) - params_.gravity_m_s2);
+    if (dev > params_.acc_reject_m_s2) {
+      ++state_.counters.acc_rejected;
+      return 0;
+    }
+    const T e = dev / params_.acc_dev_scale_m_s2;
+    const T r = params_.acc_sigma * params_.acc_sigma * (T(1) + e * e);
+    int applied = 0;
+    for (int c = 0; c < 2; ++c) {
+      const FusionScalarModel<T> m = fusion_tilt_model(state_.x, seg, acc_m_s2, a_lin, c, r);
+      if (!m.valid) continue;
+      if (apply(m, T(0) - m.predicted, params_.acc_gate_chi2, T(100), params_.acc_huber_k,
+                nullptr)) {
+        ++applied;
+      } else {
+        ++state_.counters.acc_rejected;
+      }
+    }
+    if (applied > 0) ++state_.counters.acc_applied;
+    return applied;
+  }
+
+  /// Magnetometer heading of one segment. True when applied; false when the field is disturbed
+  /// (norm or dip off the reference), gated, or unusable.
+  bool update_magnetometer(Segment seg, const Vec3<T>& mag_uT) {
+    using std::abs;
+    if (!params_.use_magnetometer) return false;
+    if (!all_finite(mag_uT)) return false;
+    const Vec3<T> mc = mag_uT - state_.x.bm(seg);  // hard iron removed
+    const T n = norm(mc);
+    if (!(n > T(0))) return false;
+    if (!(state_.mag_ref_norm_uT > T(0))) set_mag_reference(state_.x.q(seg), mc);
+    const Vec3<T> h = quat_rotate(state_.x.q(seg), mc);
+    const T sin_dip = -h(2) / n;
+    if (abs(n / state_.mag_ref_norm_uT - T(1)) > params_.mag_norm_tol ||
+        abs(sin_dip - state_.mag_ref_sin_dip) > params_.mag_dip_tol) {
+      ++state_.counters.mag_disturbed;
+      return false;
+    }
+    const FusionScalarModel<T> m =
+        fusion_heading_model(state_.x, seg, mag_uT, params_.mag_sigma_rad * params_.mag_sigma_rad);
+    if (!m.valid) return false;
+    T& lp = seg == Segment::kUpperArm ? state_.mag_innov_lp_ua_rad : state_.mag_innov_lp_fa_rad;
+    const T alpha = params_.sample_period_s / (params_.mag_innov_tau_s + params_.sample_period_s);
+    lp += (T(0) - m.predicted - lp) * alpha;
+    if (abs(lp) > params_.mag_innov_tol_rad) {
+      ++state_.counters.mag_disturbed;
+      return false;
+    }
+    if (!apply(m, T(0) - m.predicted, params_.mag_gate_chi2, T(100), params_.mag_huber_k,
+               nullptr)) {
+      ++state_.counters.mag_gated;
+      return false;
+    }
+    ++state_.counters.mag_applied;
+    return true;
+  }
+
+  /// The elbow's anatomical constraint (pseudo-measurement h = 0).
+  bool update_elbow() {
+    if (!params_.use_elbow_constraint) return false;
+    const FusionScalarModel<T> m =
+        fusion_elbow_model(state_.x, params_.elbow_sigma_rad * params_.elbow_sigma_rad);
+    if (!m.valid) return false;
+    // Never gated (a constraint, not a sensor): gate and Huber threshold beyond any innovation.
+    if (!apply(m, T(0) - m.predicted, T(1000), T(1000), T(1000), nullptr)) return false;
+    ++state_.counters.elbow_applied;
+    return true;
+  }
+
+  /// One UWB range of `tag` to anchor `anchor_index` (0..3) taken age_s before this tick
+  /// (0 <= age_s, less than a tick). diag (may be null) receives y, S, test ratio, weight, status.
+  bool update_range(Segment tag, int anchor_index, T range_m, T age_s,
+                    UwbUpdateDiag<T>* diag = nullptr) {
+    UwbUpdateDiag<T> d;
+    bool ok = false;
+    if (anchor_index >= 0 && anchor_index < Idx::kAnchors && is_finite(range_m)) {
+      const FusionScalarModel<T> m = fusion_range_model(
+          arm_, state_.x, tag, anchor_index, anchors_[anchor_index], state_.gyr_prev_ua_rad_s,
+          state_.gyr_prev_fa_rad_s, age_s, params_.range_sigma_m, params_.min_distance_m);
+      if (m.valid) {
+        ok = apply(m, range_m - m.predicted, params_.range_gate_chi2,
+                   params_.range_max_innovation_m, params_.range_huber_k, &d);
+        if (ok) {
+          ++state_.counters.ranges_applied;
+        } else {
+          ++state_.counters.ranges_rejected;
+        }
+      } else {
+        d.status = UwbUpdateStatus::kInvalidModel;
+        d.rejected = true;
+        ++state_.counters.ranges_invalid;
+      }
+    } else {
+      d.status = UwbUpdateStatus::kInvalidModel;
+      d.rejected = true;
+      ++state_.counters.ranges_invalid;
+    }
+    if (diag != nullptr) *diag = d;
+    return ok;
+  }
+
+  /// Joints, units and tags of the current estimate.
+  ArmPose<T> pose() const {
+    ArmParams<T> a = arm_;
+    a.shoulder_nav_m = state_.x.shoulder_nav_m;
+    return arm_forward(a, state_.x.q_nav_ua, state_.x.q_nav_fa);
+  }
+
+ private:
+  void set_mag_reference(const Quat<T>& q, const Vec3<T>& mag_uT) {
+    const T n = norm(mag_uT);
+    if (!(n > T(0))) return;
+    state_.mag_ref_norm_uT = n;
+    state_.mag_ref_sin_dip = -quat_rotate(q, mag_uT)(2) / n;
+  }
+
+  /// Gate (uwb_update.hpp's gate_and_weight), update (joseph_update_rank1), inject.
+  bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
+             UwbUpdateDiag<T>* diag) {
+    const T s = (m.H * state_.P * m.H.transpose())(0) + m.variance;
+    UwbUpdateDiag<T> d;
+    gate_and_weight(y, s, gate_chi2, huber_k, max_abs, d);
+    if (d.rejected) {
+      if (diag != nullptr) *diag = d;
+      return false;
+    }
+    FusionVec<T> dx = FusionVec<T>::Zero();
+    const T r_eff = m.variance / d.weight;
+    d.status = joseph_update_rank1<T, kArmFusionN>(dx, state_.P, m.H, y, r_eff);
+    if (d.status != UwbUpdateStatus::kApplied) {
+      ++state_.counters.numerical_faults;
+      d.rejected = true;
+      if (diag != nullptr) *diag = d;
+      return false;
+    }
+    if (!params_.estimate_range_bias) dx.template tail<Idx::kAnchors * Idx::kTags>().setZero();
+    if (!params_.estimate_acc_bias) dx.template segment<6>(Idx::kAccBiasUa).setZero();
+    if (!params_.estimate_mag_bias) dx.template segment<6>(Idx::kMagBiasUa).setZero();
+    state_.x = fusion_boxplus(state_.x, dx);  // injection; the reset Jacobian I - [dth/2]x ~ I
+    if (diag != nullptr) *diag = d;
+    return true;
+  }
+
+  ArmParams<T> arm_;
+  Params params_;
+  State state_;
+  UwbAnchor<T> anchors_[ArmFusionIdx::kAnchors];
+};
+
+}  // namespace bracelet::kernels

@@ -1,0 +1,202 @@
+#include "fusion/run_fusion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "bracelet/kernels/arm_fusion_smoother.hpp"
+#include "bracelet/kernels/quaternion.hpp"
+
+namespace bracelet::hostsim::fusion {
+
+namespace k = kernels;
+using V3 = Eigen::Vector3d;
+
+namespace {
+
+V3 mean_of(const std::vector<RecImuRow>& rows, double until_s, int which) {
+  V3 s = V3::Zero();
+  int n = 0;
+  for (const RecImuRow& r : rows) {
+    if (r.t_s - rows.front().t_s > until_s && n > 0) break;
+    s += which == 0 ? r.gyr_rad_s : which == 1 ? r.acc_m_s2 : r.mag_uT;
+    ++n;
+  }
+  return s / std::max(n, 1);
+}
+
+struct RangeEvent {
+  double t_s;
+  k::Segment tag;
+  int anchor_index;
+  double range_m;
+};
+
+}  // namespace
+
+bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
+                std::string& error) {
+  out = FusionRunResult{};
+  if (rec.imu_ua.empty() || rec.imu_ua.size() != rec.imu_fa.size()) {
+    error = "imu_upper_arm.csv and imu_forearm.csv must have the same, non-zero number of rows";
+    return false;
+  }
+  for (std::size_t i = 0; i < rec.imu_ua.size(); ++i) {
+    if (std::abs(rec.imu_ua[i].t_s - rec.imu_fa[i].t_s) > 1e-6) {
+      error =
+          "imu_forearm.csv:" + std::to_string(i + 2) + ": t_s differs from imu_upper_arm.csv's row";
+      return false;
+    }
+  }
+  if (rec.anchors.size() != static_cast<std::size_t>(k::ArmFusionIdx::kAnchors)) {
+    error = "anchors.csv: best needs exactly 4 anchors, the recording has " +
+            std::to_string(rec.anchors.size());
+    return false;
+  }
+  if (opt.init_from_reference && rec.reference.empty()) {
+    error = "--init-from-reference: the recording has no reference.csv";
+    return false;
+  }
+  const double dt = rec.imu_ua.size() > 1 ? rec.imu_ua[1].t_s - rec.imu_ua[0].t_s : 0.01;
+  if (!(dt > 0)) {
+    error = "imu_upper_arm.csv:3: t_s does not increase";
+    return false;
+  }
+
+  // Ranges of both tags as one time-ordered event list, anchor ids mapped to indices.
+  std::vector<RangeEvent> events;
+  for (int tag = 0; tag < 2; ++tag) {
+    const auto& rows = tag == 0 ? rec.uwb_ua : rec.uwb_fa;
+    const char* file = tag == 0 ? "uwb_upper_arm.csv" : "uwb_forearm.csv";
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      int idx = -1;
+      for (std::size_t a = 0; a < rec.anchors.size(); ++a)
+        if (rec.anchors[a].id == rows[i].anchor) idx = static_cast<int>(a);
+      if (idx < 0) {
+        error = std::string(file) + ":" + std::to_string(i + 2) + ": anchor " +
+                std::to_string(rows[i].anchor) + " is not in anchors.csv";
+        return false;
+      }
+      events.push_back(RangeEvent{rows[i].t_s,
+                                  tag == 0 ? k::Segment::kUpperArm : k::Segment::kForearm, idx,
+                                  rows[i].range_m});
+    }
+  }
+  std::stable_sort(events.begin(), events.end(),
+                   [](const RangeEvent& a, const RangeEvent& b) { return a.t_s < b.t_s; });
+
+  // Initial pose and gyro bias: as eval-arm does for every other method.
+  k::Quat<double> q_ua = k::quat_identity<double>(), q_fa = k::quat_identity<double>();
+  const double w = std::max(opt.still_s, dt);
+  if (opt.init_from_reference) {
+    q_ua = rec.reference.front().q_nav_ua;
+    q_fa = rec.reference.front().q_nav_fa;
+  } else {
+    k::quat_from_acc_mag<double>(mean_of(rec.imu_ua, w, 1), mean_of(rec.imu_ua, w, 2), q_ua);
+    k::quat_from_acc_mag<double>(mean_of(rec.imu_fa, w, 1), mean_of(rec.imu_fa, w, 2), q_fa);
+  }
+  const V3 b_ua = opt.still_s > 0 ? mean_of(rec.imu_ua, opt.still_s, 0) : V3::Zero();
+  const V3 b_fa = opt.still_s > 0 ? mean_of(rec.imu_fa, opt.still_s, 0) : V3::Zero();
+
+  k::ArmFusionParams<double> prm = opt.params;
+  prm.sample_period_s = dt;
+  k::ArmFusion<double> f(rec.arm, prm);
+  k::UwbAnchor<double> anchors[k::ArmFusionIdx::kAnchors];
+  for (int a = 0; a < k::ArmFusionIdx::kAnchors; ++a)
+    anchors[a].p_nav_m = rec.anchors[static_cast<std::size_t>(a)].p_nav_m;
+  f.set_anchors(anchors, k::ArmFusionIdx::kAnchors);
+  f.reset(q_ua, q_fa, b_ua, b_fa, mean_of(rec.imu_ua, w, 2));
+  f.state().gyr_prev_ua_rad_s = rec.imu_ua.front().gyr_rad_s;
+  f.state().gyr_prev_fa_rad_s = rec.imu_fa.front().gyr_rad_s;
+  f.state().has_prev_gyr = true;
+
+  const std::size_t n = rec.imu_ua.size();
+  std::vector<k::ArmFusionRecord<double>> records;
+  if (opt.smooth) records.resize(n);
+  out.filtered.t_s.reserve(n);
+  out.filtered.p_ua_m.reserve(n);
+  out.filtered.p_fa_m.reserve(n);
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = rec.imu_ua[i].t_s;
+    k::ArmFusionTransition<double> F;
+    if (i > 0) f.propagate(rec.imu_ua[i].gyr_rad_s, rec.imu_fa[i].gyr_rad_s, &F);
+    if (opt.smooth) {
+      records[i].x_prior = f.state().x;
+      records[i].P_prior = f.state().P;
+      records[i].F = F;
+    }
+    f.update_accelerometer(k::Segment::kUpperArm, rec.imu_ua[i].acc_m_s2);
+    f.update_accelerometer(k::Segment::kForearm, rec.imu_fa[i].acc_m_s2);
+    f.update_magnetometer(k::Segment::kUpperArm, rec.imu_ua[i].mag_uT);
+    f.update_magnetometer(k::Segment::kForearm, rec.imu_fa[i].mag_uT);
+    f.update_elbow();
+    while (j < events.size() && events[j].t_s <= t + 1e-9) {
+      const RangeEvent& e = events[j++];
+      f.update_range(e.tag, e.anchor_index, e.range_m, std::max(0.0, t - e.t_s));
+    }
+    if (opt.smooth) {
+      records[i].x_post = f.state().x;
+      records[i].P_post = f.state().P;
+    }
+    const auto pose = f.pose();
+    out.filtered.t_s.push_back(t);
+    out.filtered.p_ua_m.push_back(pose.unit_ua_m);
+    out.filtered.p_fa_m.push_back(pose.unit_fa_m);
+  }
+  out.counters = f.state().counters;
+  if (opt.smooth) {
+    std::vector<k::ArmFusionNominal<double>> xs(n);
+    if (!k::arm_fusion_rts(records.data(), static_cast<int>(n), xs.data())) {
+      error = "RTS smoother: a non-finite result or a covariance that is not positive semidefinite";
+      return false;
+    }
+    out.smoothed.t_s = out.filtered.t_s;
+    for (std::size_t i = 0; i < n; ++i) {
+      k::ArmParams<double> a = rec.arm;
+      a.shoulder_nav_m = xs[i].shoulder_nav_m;
+      const auto pose = k::arm_forward(a, xs[i].q_nav_ua, xs[i].q_nav_fa);
+      out.smoothed.p_ua_m.push_back(pose.unit_ua_m);
+      out.smoothed.p_fa_m.push_back(pose.unit_fa_m);
+    }
+  }
+  return true;
+}
+
+bool add_forearm_mag_ramp(Recording& rec, double uT, double t_start_s, double ramp_s,
+                          std::string& error) {
+  if (rec.reference.size() != rec.imu_fa.size()) {
+    error = "magnetic disturbance: needs reference.csv with one row per IMU sample (" +
+            std::to_string(rec.reference.size()) + " vs " + std::to_string(rec.imu_fa.size()) + ")";
+    return false;
+  }
+  for (std::size_t i = 0; i < rec.imu_fa.size(); ++i) {
+    const double t = rec.imu_fa[i].t_s;
+    const double a =
+        ramp_s > 0 ? std::clamp((t - t_start_s) / ramp_s, 0.0, 1.0) : (t >= t_start_s ? 1.0 : 0.0);
+    const V3 d_nav = V3(uT * a, 0.0, 0.0);
+    rec.imu_fa[i].mag_uT +=
+        k::quat_to_rotmat<double>(rec.reference[i].q_nav_fa).transpose() * d_nav;
+  }
+  return true;
+}
+
+std::size_t add_nlos_outliers(Recording& rec, double p, double min_m, double max_m,
+                              std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::size_t count = 0;
+  for (auto* rows : {&rec.uwb_ua, &rec.uwb_fa}) {
+    for (RecRangeRow& r : *rows) {
+      const double draw = u(rng), excess = min_m + (max_m - min_m) * u(rng);
+      if (draw < p) {
+        r.range_m += excess;
+        ++count;
+      }
+    }
+  }
+  return count;
+}
+
+}  // namespace bracelet::hostsim::fusion

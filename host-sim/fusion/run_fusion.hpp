@@ -1,0 +1,48 @@
+// Kernel-level evaluation glue of the tightly coupled arm filter (method `best`,
+// firmware/kernels/include/bracelet/kernels/arm_fusion.hpp) and its RTS smoother on a sensor-level
+// recording, plus the two perturbations of issue 8 that the simulator has no option for.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "bracelet/kernels/arm_fusion.hpp"
+#include "sim/eval_arm.hpp"
+#include "sim/recording.hpp"
+
+namespace bracelet::hostsim::fusion {
+
+struct FusionRunOptions {
+  /// Initial pose from the reference's first row (as eval-arm --init-from-reference).
+  bool init_from_reference = false;
+  /// Gyro bias start value and magnetic reference from the first still_s seconds [s].
+  double still_s = 2.0;
+  /// Also run the RTS smoother (arm_fusion_smoother.hpp) and return its estimate.
+  bool smooth = false;
+  kernels::ArmFusionParams<double> params{};
+};
+
+struct FusionRunResult {
+  sim::ArmEstimate filtered, smoothed;  ///< smoothed empty unless FusionRunOptions::smooth
+  kernels::ArmFusionCounters counters;
+};
+
+/// Runs ArmFusion<double> over the recording (one estimate per IMU sample). Every range enters at
+/// the first tick at or after its time stamp, with its age. False with error on bad input.
+bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
+                std::string& error);
+
+/// Magnetic disturbance near the forearm (issue 8): a nav-frame field of `uT` along +x (east, the
+/// worst direction for heading) ramped linearly from t_start_s over ramp_s and then held, added to
+/// the forearm magnetometer through the reference orientation (sensor = segment frame). Needs
+/// reference.csv. False with error otherwise.
+bool add_forearm_mag_ramp(Recording& rec, double uT, double t_start_s, double ramp_s,
+                          std::string& error);
+
+/// NLOS outliers on a recording's ranges: each range, with probability p, gets a uniform excess in
+/// [min_m, max_m] (seeded). Returns how many were perturbed. (The simulator's own NLOS option,
+/// SimProfile::uwb.nlos_*, is used for simulated trials; this is for recordings read from disk.)
+std::size_t add_nlos_outliers(Recording& rec, double p, double min_m, double max_m,
+                              std::uint64_t seed);
+
+}  // namespace bracelet::hostsim::fusion

@@ -1,0 +1,260 @@
+// Measurement models of the tightly coupled arm filter (arm_fusion.hpp): every Jacobian against
+// central finite differences through the filter's own error injection (fusion_boxplus), at the
+// identity, near the singular point (1e-8 rad) and at random points; the shared rank-1 Joseph
+// update against uwb_update.hpp's joseph_update; boxplus/boxminus as inverses.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+#include "bracelet/kernels/arm_fusion.hpp"
+#include "synthetic_arm.hpp"
+
+namespace {
+
+namespace k = bracelet::kernels;
+using V3 = Eigen::Vector3d;
+using Q4 = Eigen::Vector4d;
+using Nom = k::ArmFusionNominal<double>;
+using I = k::ArmFusionIdx;
+using bracelet::test::axis_angle;
+
+Q4 random_quat(std::mt19937& rng) {
+  std::normal_distribution<double> n(0, 1);
+  return Q4(n(rng), n(rng), n(rng), n(rng)).normalized();
+}
+
+Nom random_state(std::mt19937& rng) {
+  std::normal_distribution<double> n(0, 1);
+  Nom x;
+  x.q_nav_ua = random_quat(rng);
+  x.q_nav_fa = random_quat(rng);
+  x.b_ua_rad_s = 0.02 * V3(n(rng), n(rng), n(rng));
+  x.b_fa_rad_s = 0.02 * V3(n(rng), n(rng), n(rng));
+  x.ba_ua_m_s2 = 0.2 * V3(n(rng), n(rng), n(rng));
+  x.ba_fa_m_s2 = 0.2 * V3(n(rng), n(rng), n(rng));
+  x.bm_ua_uT = 2.0 * V3(n(rng), n(rng), n(rng));
+  x.bm_fa_uT = 2.0 * V3(n(rng), n(rng), n(rng));
+  x.shoulder_nav_m = V3(1.5, 1.5, 1.4) + 0.05 * V3(n(rng), n(rng), n(rng));
+  for (int i = 0; i < 8; ++i) x.range_bias_m(i) = 0.03 * n(rng);
+  return x;
+}
+
+/// Central differences of h(x (+) e_i eps) over the error directions.
+k::FusionRow<double> numeric_H(const Nom& x, const std::function<double(const Nom&)>& h,
+                               double eps = 1e-6) {
+  k::FusionRow<double> H;
+  for (int i = 0; i < k::kArmFusionN; ++i) {
+    k::FusionVec<double> d = k::FusionVec<double>::Zero();
+    d(i) = eps;
+    H(i) = (h(k::fusion_boxplus(x, d)) - h(k::fusion_boxplus(x, k::FusionVec<double>(-d)))) /
+           (2 * eps);
+  }
+  return H;
+}
+
+std::vector<Nom> test_points() {
+  std::vector<Nom> pts;
+  Nom id;
+  id.shoulder_nav_m = V3(1.5, 1.5, 1.4);
+  pts.push_back(id);  // identity: arm hanging down
+  Nom near = id;      // near the singular point of the rotation parametrisation
+  near.q_nav_ua = axis_angle(V3(1, 2, 3), 1e-8);
+  near.q_nav_fa = axis_angle(V3(-2, 1, 0.5), 1e-8);
+  pts.push_back(near);
+  Nom elbow = id;  // forearm axis along the upper arm's x axis (the elbow model's extreme)
+  elbow.q_nav_fa = axis_angle(V3::UnitY(), M_PI / 2);
+  pts.push_back(elbow);
+  std::mt19937 rng(7);
+  for (int i = 0; i < 8; ++i) pts.push_back(random_state(rng));
+  return pts;
+}
+
+TEST(ArmFusionModels, RangeJacobianMatchesFiniteDifferences) {
+  const k::ArmParams<double> arm;
+  k::UwbAnchor<double> anchor;
+  anchor.p_nav_m = V3(3.0, 0.0, 2.5);
+  const V3 g_ua(0.4, -1.1, 0.7), g_fa(-0.9, 0.3, 1.6);  // raw gyro, rad/s
+  for (const Nom& x : test_points()) {
+    for (k::Segment tag : {k::Segment::kUpperArm, k::Segment::kForearm}) {
+      for (double age : {0.0, 0.006}) {
+        const auto m = k::fusion_range_model(arm, x, tag, 2, anchor, g_ua, g_fa, age, 0.05, 0.05);
+        ASSERT_TRUE(m.valid);
+        const auto Hn = numeric_H(x, [&](const Nom& xx) {
+          return k::fusion_range_model(arm, xx, tag, 2, anchor, g_ua, g_fa, age, 0.05, 0.05)
+              .predicted;
+        });
+        // The bias columns use the first-order Jacobian of the back-rotation (angle ~ |w| age <=
+        // 0.012 rad here): relative error ~ angle / 2 on entries of size age * lever (~3e-3).
+        for (int i = 0; i < k::kArmFusionN; ++i) {
+          const bool bias_col = (i >= I::kBiasUa && i < I::kShoulder);
+          EXPECT_NEAR(m.H(i), Hn(i), bias_col ? 5e-5 : 1e-7)
+              << "column " << i << " tag " << static_cast<int>(tag) << " age " << age;
+        }
+      }
+    }
+  }
+}
+
+TEST(ArmFusionModels, RangeModelPredictsTheTagRange) {
+  const k::ArmParams<double> arm;
+  Nom x;
+  x.shoulder_nav_m = arm.shoulder_nav_m;
+  x.q_nav_ua = axis_angle(V3::UnitX(), 0.4);
+  x.q_nav_fa = axis_angle(V3::UnitX(), 1.2);
+  x.range_bias_m(4 + 1) = 0.07;
+  k::UwbAnchor<double> anchor;
+  anchor.p_nav_m = V3(3.0, 3.0, 0.5);
+  const auto pose = k::arm_forward(arm, x.q_nav_ua, x.q_nav_fa);
+  const auto m = k::fusion_range_model(arm, x, k::Segment::kForearm, 1, anchor, V3(V3::Zero()),
+                                       V3(V3::Zero()), 0.0, 0.05, 0.05);
+  ASSERT_TRUE(m.valid);
+  EXPECT_NEAR(m.predicted, (pose.tag_fa_m - anchor.p_nav_m).norm() + 0.07, 1e-12);
+  EXPECT_DOUBLE_EQ(m.variance, 0.05 * 0.05);
+}
+
+TEST(ArmFusionModels, RangeModelInvalidWithTheTagAtTheAnchor) {
+  const k::ArmParams<double> arm;
+  Nom x;
+  x.shoulder_nav_m = arm.shoulder_nav_m;
+  const auto pose = k::arm_forward(arm, x.q_nav_ua, x.q_nav_fa);
+  k::UwbAnchor<double> anchor;
+  anchor.p_nav_m = pose.tag_ua_m;
+  EXPECT_FALSE(k::fusion_range_model(arm, x, k::Segment::kUpperArm, 0, anchor, V3(V3::Zero()),
+                                     V3(V3::Zero()), 0.0, 0.05, 0.05)
+                   .valid);
+}
+
+TEST(ArmFusionModels, TiltJacobianMatchesFiniteDifferences) {
+  const V3 f(0.3, -1.2, 9.6), a_lin(0.2, 0.1, -0.3);
+  for (const Nom& x : test_points()) {
+    for (k::Segment seg : {k::Segment::kUpperArm, k::Segment::kForearm}) {
+      for (int c = 0; c < 2; ++c) {
+        const auto m = k::fusion_tilt_model(x, seg, f, a_lin, c, 1e-3);
+        ASSERT_TRUE(m.valid);
+        const auto Hn = numeric_H(x, [&](const Nom& xx) {
+          return k::fusion_tilt_model(xx, seg, f, a_lin, c, 1e-3).predicted;
+        });
+        for (int i = 0; i < k::kArmFusionN; ++i) EXPECT_NEAR(m.H(i), Hn(i), 1e-7) << i;
+      }
+    }
+  }
+}
+
+TEST(ArmFusionModels, TiltModelIsZeroForTheTrueOrientation) {
+  const Q4 q = axis_angle(V3(1, 2, -1), 0.9);
+  Nom x;
+  x.q_nav_fa = q;
+  const V3 f = k::quat_to_rotmat<double>(q).transpose() * V3(0, 0, 9.81);
+  for (int c = 0; c < 2; ++c)
+    EXPECT_NEAR(k::fusion_tilt_model(x, k::Segment::kForearm, f, V3(V3::Zero()), c, 1.0).predicted,
+                0.0, 1e-12);
+}
+
+TEST(ArmFusionModels, HeadingJacobianMatchesFiniteDifferences) {
+  // The attitude part is the z column only (the magnetometer must not tilt the estimate): that
+  // column and the hard-iron columns must be exact, the attitude x and y columns are zero.
+  const V3 m_nav(0.0, 28.7, -41.0);
+  for (const Nom& x : test_points()) {
+    for (k::Segment seg : {k::Segment::kUpperArm, k::Segment::kForearm}) {
+      // A field sample consistent with a heading error of 0.1 rad, plus the state's hard iron.
+      const V3 mag = k::quat_to_rotmat<double>(x.q(seg)).transpose() *
+                         (k::quat_to_rotmat<double>(axis_angle(V3::UnitZ(), 0.1)) * m_nav) +
+                     x.bm(seg);
+      const auto m = k::fusion_heading_model(x, seg, mag, 1e-2);
+      ASSERT_TRUE(m.valid);
+      EXPECT_NEAR(m.predicted, -0.1, 1e-12);
+      const auto Hn = numeric_H(
+          x, [&](const Nom& xx) { return k::fusion_heading_model(xx, seg, mag, 1e-2).predicted; });
+      const int a = I::att(seg), b = I::mag_bias(seg);
+      EXPECT_NEAR(m.H(a + 2), Hn(a + 2), 1e-7);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.H(b + i), Hn(b + i), 1e-7) << i;
+      for (int i = 0; i < k::kArmFusionN; ++i) {
+        if (i != a + 2 && (i < b || i >= b + 3)) {
+          EXPECT_EQ(m.H(i), 0.0) << i;
+        }
+      }
+    }
+  }
+}
+
+TEST(ArmFusionModels, ElbowJacobianMatchesFiniteDifferences) {
+  for (const Nom& x : test_points()) {
+    const auto m = k::fusion_elbow_model(x, 1e-3);
+    ASSERT_TRUE(m.valid);
+    const auto Hn =
+        numeric_H(x, [&](const Nom& xx) { return k::fusion_elbow_model(xx, 1e-3).predicted; });
+    for (int i = 0; i < k::kArmFusionN; ++i) EXPECT_NEAR(m.H(i), Hn(i), 1e-7) << i;
+  }
+}
+
+TEST(ArmFusionModels, ElbowConstraintHoldsForHingeAndPronationOnly) {
+  const Q4 q_ua = axis_angle(V3(0.3, -1, 0.2), 0.8);
+  Nom x;
+  x.q_nav_ua = q_ua;
+  for (double flex : {0.0, 0.7, 2.2}) {
+    for (double pron : {-1.0, 0.0, 1.3}) {
+      x.q_nav_fa = k::quat_mul(k::quat_mul(q_ua, axis_angle(V3::UnitX(), flex)),
+                               axis_angle(V3::UnitZ(), pron));
+      EXPECT_NEAR(k::fusion_elbow_model(x, 1.0).predicted, 0.0, 1e-12);
+    }
+  }
+  // A bend about the upper arm's y axis (varus/valgus), which the elbow cannot do, is seen.
+  x.q_nav_fa = k::quat_mul(q_ua, axis_angle(V3::UnitY(), 0.2));
+  EXPECT_NEAR(k::fusion_elbow_model(x, 1.0).predicted, std::sin(0.2), 1e-12);
+}
+
+TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 1);
+  for (int t = 0; t < 20; ++t) {
+    const Nom x = random_state(rng);
+    k::FusionVec<double> d;
+    for (int i = 0; i < k::kArmFusionN; ++i) d(i) = 0.1 * n(rng);
+    const k::FusionVec<double> back = k::fusion_boxminus(k::fusion_boxplus(x, d), x);
+    EXPECT_LT((back - d).norm(), 1e-6);  // the series Exp: < 1e-8 per component at 0.3 rad
+  }
+}
+
+TEST(ArmFusionModels, RankOneJosephEqualsTheSharedJosephUpdate) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  constexpr int N = k::kArmFusionN;
+  for (int t = 0; t < 10; ++t) {
+    Eigen::Matrix<double, N, N> A;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) A(i, j) = n(rng);
+    Eigen::Matrix<double, N, N> P =
+        A * A.transpose() * 0.01 + Eigen::Matrix<double, N, N>::Identity() * 1e-4;
+    Eigen::Matrix<double, 1, N> h = Eigen::Matrix<double, 1, N>::Zero();
+    for (int i = 0; i < 6; ++i) h(static_cast<int>(rng() % N)) = n(rng);
+    const double y = n(rng), r = 0.01 + 0.01 * std::abs(n(rng));
+    Eigen::Matrix<double, N, 1> x1 = Eigen::Matrix<double, N, 1>::Zero(), x2 = x1;
+    Eigen::Matrix<double, N, N> P1 = P, P2 = P;
+    ASSERT_EQ((k::joseph_update_rank1<double, N>(x1, P1, h, y, r)), k::UwbUpdateStatus::kApplied);
+    ASSERT_EQ((k::joseph_update<double, N>(x2, P2, h, y, r)), k::UwbUpdateStatus::kApplied);
+    EXPECT_LT((x1 - x2).norm(), 1e-12);
+    EXPECT_LT((P1 - P2).norm(), 1e-12 * P.norm());
+    EXPECT_LT((P1 - P1.transpose()).norm(), 1e-15);
+  }
+}
+
+TEST(ArmFusionModels, RankOneJosephRejectsBadInputAndLeavesStateUntouched) {
+  constexpr int N = k::kArmFusionN;
+  Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
+  Eigen::Matrix<double, N, N> P = Eigen::Matrix<double, N, N>::Identity();
+  Eigen::Matrix<double, 1, N> h = Eigen::Matrix<double, 1, N>::Zero();
+  h(0) = 1;
+  const auto P0 = P;
+  EXPECT_EQ((k::joseph_update_rank1<double, N>(x, P, h, std::nan(""), 1.0)),
+            k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ((k::joseph_update_rank1<double, N>(x, P, h, 1.0, 0.0)),
+            k::UwbUpdateStatus::kNumericalFault);
+  Eigen::Matrix<double, N, N> Pneg = -P;
+  EXPECT_EQ((k::joseph_update_rank1<double, N>(x, Pneg, h, 1.0, 0.5)),
+            k::UwbUpdateStatus::kNumericalFault);  // S = -1 + 0.5 < 0
+  EXPECT_EQ(P, P0);
+  EXPECT_EQ(x.norm(), 0.0);
+}
+
+}  // namespace
