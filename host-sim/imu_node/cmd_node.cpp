@@ -45,7 +45,8 @@ const char kEvalHelp[] =
     "record-broad,\n"
     "replay (through the trace text), and compare the total RMSE (BROAD measure) with the\n"
     "kernel-level orient (madgwick-rk4, double) on the same 100 Hz data. Fails when a difference\n"
-    "exceeds --tol (default 0.5 deg).\n";
+    "exceeds --tol (default 0.5 deg). sat / movf: samples the driver flagged saturated / with a\n"
+    "magnetometer overflow.\n";
 
 struct Args {
   std::vector<std::string> pos;
@@ -248,7 +249,8 @@ int cmd_eval_replay(int argc, char** argv) {
   }
   std::printf("eval-replay: %zu trials, bus %s, node scalar %s, tolerance %.2f deg\n", files.size(),
               a.bus == NodeBus::kSpi ? "spi" : "i2c", to_string(a.scalar), a.tol_deg);
-  std::printf("%-45s %10s %10s %8s  %s\n", "trial", "orient", "replay", "diff", "");
+  std::printf("%-45s %10s %10s %8s %5s %5s  %s\n", "trial", "orient", "replay", "diff", "sat",
+              "movf", "");
   int failures = 0;
   double sum_o = 0, sum_r = 0, max_diff = 0;
   for (const std::string& f : files) {
@@ -281,8 +283,9 @@ int cmd_eval_replay(int argc, char** argv) {
     sum_o += eo.total_deg;
     sum_r += er.total_deg;
     max_diff = std::max(max_diff, std::fabs(diff));
-    std::printf("%-45s %10.3f %10.3f %+8.3f  %s%s\n", rec.name.c_str(), eo.total_deg, er.total_deg,
-                diff, ok ? "ok" : "FAIL",
+    std::printf("%-45s %10.3f %10.3f %+8.3f %5u %5u  %s%s\n", rec.name.c_str(), eo.total_deg,
+                er.total_deg, diff, replayed.counters.saturated, replayed.counters.mag_overflow,
+                ok ? "ok" : "FAIL",
                 replayed.q_nav_body == recorded.q_nav_body ? "" : " (replay != recording run)");
   }
   const double n = static_cast<double>(files.size());

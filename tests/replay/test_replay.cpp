@@ -10,6 +10,7 @@
 
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "imu_node/node_run.hpp"
+#include "orient/broad_error.hpp"
 #include "trace/replay.hpp"
 #include "trace/trace.hpp"
 
@@ -199,6 +200,31 @@ TEST(Replay, RecordThenReplayMatchesTheRecordingRun) {
       max_deg = std::max(max_deg, 2.0 * std::acos(std::min(1.0, d)) * 180.0 / M_PI);
     }
     EXPECT_LT(max_deg, 0.2);
+  }
+}
+
+// Real data: a few BROAD trials through the virtual MPU-9250, recorded and replayed, stay within
+// 0.5 deg total RMSE of the kernel-level filter on the same 100 Hz data (the criterion;
+// `host-sim eval-replay` runs all 20).
+TEST(Replay, BroadTrialsStayWithinHalfADegreeOfTheKernelRun) {
+  const std::string dir = std::string(BRACELET_SHARED_DATA) + "/broad/";
+  for (const char* name : {"02_undisturbed_slow_rotation_B", "24_disturbed_tapping_A",
+                           "36_disturbed_attached_magnet_5cm"}) {
+    ImuRecording raw;
+    std::string err;
+    if (!load_imu_recording(dir + name + ".mat", raw, err)) GTEST_SKIP() << err;
+    const ImuRecording rec = resample(raw, 100.0);
+    const OrientationError eo = broad_rmse(run_orientation(rec, OrientOptions{}).q_nav_body, rec);
+    NodeRecordOptions opt;
+    trace::Trace t, back;
+    NodeRunResult recorded, replayed;
+    ASSERT_TRUE(record_node(rec, opt, t, recorded, err)) << err;
+    ASSERT_TRUE(trace::parse_trace(trace::format_trace(t), name, back, err)) << err;
+    ASSERT_TRUE(replay_node(back, name, ScalarKind::kFloat, replayed, err)) << err;
+    EXPECT_EQ(replayed.q_nav_body, recorded.q_nav_body) << name;
+    const OrientationError er = broad_rmse(per_sample(replayed, rec.size(), 100.0), rec);
+    EXPECT_GT(er.samples, 1000u) << name;
+    EXPECT_NEAR(er.total_deg, eo.total_deg, 0.5) << name;
   }
 }
 
