@@ -26,8 +26,9 @@ const char kUwbRcvHelp[] =
     "down-weighted, rejected). The filters start at the reference position of the first range\n"
     "(the known take-off point).\n"
     "  --filter  robust (default) or paper (eq. 22-26, no bias, no gating)\n"
-    "  --source  direct (default): recorded range into the filter; ds-twr: through the virtual\n"
-    "            anchors and the tag's DS-TWR computation (when host-sim/radio provides it)\n"
+    "  --source  ds-twr (default): each range played through the virtual anchors and the tag's\n"
+    "            DS-TWR computation on virtual DW1000s (host-sim/radio); direct: recorded range\n"
+    "            straight into the filter\n"
     "  --bias    0.25 (default): one value for all anchors [m]; calib: per anchor, mean of\n"
     "            range - |p_ref - a| over the first 15 s of its ranges (residuals > 1 m left "
     "out);\n"
@@ -100,6 +101,9 @@ void print_stats(const UwbRunStats& s) {
       s.ranges, s.applied, s.downweighted, s.rejected, s.invalid, s.not_initialised);
   if (s.superseded > 0) std::printf(", superseded %d", s.superseded);
   if (s.source_gaps > 0) std::printf(", source gaps %d", s.source_gaps);
+  if (s.source_max_diff_m > 0) {
+    std::printf(", max |source - recorded| %.4f m", s.source_max_diff_m);
+  }
   std::printf("; (re)initialisations %d, reflections %d\n", s.initialisations, s.reflections);
   std::printf("  ranges > 1 m off: %d, used at full weight %d, used down-weighted %d\n", s.off_1m,
               s.off_1m_full_weight, s.off_1m_used - s.off_1m_full_weight);

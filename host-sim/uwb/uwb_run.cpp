@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "bracelet/kernels/uwb_bias.hpp"
+#include "uwb/range_source.hpp"
 
 namespace bracelet::hostsim {
 namespace {
@@ -86,7 +87,10 @@ void evaluate(const RcvSequence& seq, const UwbRunOptions& opt, UwbRunResult& re
 }  // namespace
 
 UwbRunOptions default_uwb_rcv_options() {
-  return UwbRunOptions{};
+  UwbRunOptions o;
+  std::string why;
+  if (make_ds_twr_source(o.source, why)) o.source_name = "ds-twr";
+  return o;
 }
 
 UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
@@ -126,6 +130,7 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
       ++st.source_gaps;
       continue;
     }
+    st.source_max_diff_m = std::max(st.source_max_diff_m, std::abs(range - r.range_m));
     ++st.ranges;
     const size_t k = static_cast<size_t>(r.anchor);
     const double truth_err = range - bias[k] - (r.p_ref_m - seq.anchors_m[k]).norm();

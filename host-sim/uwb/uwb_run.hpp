@@ -59,14 +59,15 @@ struct UwbRangeDiagRow {
 };
 
 struct UwbRunStats {
-  int ranges = 0;           ///< ranges offered to the filter
-  int source_gaps = 0;      ///< ranges the source did not deliver
-  int applied = 0;          ///< used by an update (full or reduced weight)
-  int downweighted = 0;     ///< used with weight < 1
-  int rejected = 0;         ///< gated out (chi-square or absolute bound)
-  int invalid = 0;          ///< invalid model / numerical fault
-  int not_initialised = 0;  ///< arrived while the filter waited for initialisation
-  int superseded = 0;       ///< paper: replaced by a newer range of the anchor before the round
+  int ranges = 0;                  ///< ranges offered to the filter
+  int source_gaps = 0;             ///< ranges the source did not deliver
+  double source_max_diff_m = 0.0;  ///< largest |source range - recorded range| [m]
+  int applied = 0;                 ///< used by an update (full or reduced weight)
+  int downweighted = 0;            ///< used with weight < 1
+  int rejected = 0;                ///< gated out (chi-square or absolute bound)
+  int invalid = 0;                 ///< invalid model / numerical fault
+  int not_initialised = 0;         ///< arrived while the filter waited for initialisation
+  int superseded = 0;  ///< paper: replaced by a newer range of the anchor before the round
   int initialisations = 0;
   int reflections = 0;         ///< robust: mirrored back into the height band
   int off_1m = 0;              ///< ranges more than 1 m off the truth (after bias)
@@ -89,7 +90,8 @@ struct UwbRunResult {
 /// Runs one filter over one sequence.
 UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt);
 
-/// Settings of the robust filter used by the commands (one set for all sequences; see README).
+/// Settings used by the commands (one set for all sequences; see README): the DS-TWR source when
+/// this build has the virtual radio, else direct.
 UwbRunOptions default_uwb_rcv_options();
 
 }  // namespace bracelet::hostsim

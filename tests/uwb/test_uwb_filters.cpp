@@ -261,7 +261,7 @@ TEST(UwbPaperEkf, FixedPointFollowsDoubleWithinFiveCentimetres) {
 
 // Real data, sequence 1 (the sequence the settings were chosen on). The target of 0.12 m
 // horizontal is NOT met there (0.21 m; the ranges' pose-dependent bias limits any constant-bias
-// filter, see README "UWB localization"): this guards against regressions beyond 0.25 m and
+// filter, see host-sim/uwb/README.md): this guards against regressions beyond 0.25 m and
 // checks the hard requirements (finite, no range > 1 m off at full weight).
 TEST(UwbRcv, RobustFilterOnSequence1) {
   const std::string dir = std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence1";
@@ -276,4 +276,24 @@ TEST(UwbRcv, RobustFilterOnSequence1) {
   EXPECT_GT(s.off_1m, 0);
   EXPECT_EQ(s.off_1m_full_weight, 0);
   EXPECT_GT(s.rejected, 0);
+}
+
+// The DS-TWR source (virtual anchors, the tag's driver) reproduces the recorded ranges: the filter
+// output stays within a millimetre of the direct path.
+TEST(UwbRcv, DsTwrSourceMatchesDirect) {
+  const std::string dir = std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence2";
+  hs::RcvSequence seq;
+  std::string err;
+  if (!hs::load_rcv_sequence(dir, seq, err)) GTEST_SKIP() << err;
+  hs::UwbRunOptions tw = hs::default_uwb_rcv_options();
+  if (tw.source_name != "ds-twr") GTEST_SKIP() << "no virtual radio in this build";
+  hs::UwbRunOptions direct = tw;
+  direct.source = nullptr;
+  const hs::UwbRunResult a = hs::run_uwb_rcv(seq, tw);
+  const hs::UwbRunResult b = hs::run_uwb_rcv(seq, direct);
+  EXPECT_EQ(a.stats.source_gaps, 0);
+  EXPECT_LT(a.stats.source_max_diff_m, 0.005);
+  EXPECT_GT(a.stats.source_max_diff_m, 0.0);  // really went through the timestamps
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  EXPECT_NEAR(a.stats.rmse_h, b.stats.rmse_h, 1e-3);
 }

@@ -16,10 +16,12 @@
 //     or after reinit_after_rejections consecutive rejections (the filter lost track);
 //   - per-anchor range bias (UwbAnchor::range_bias_m, calibration data; see uwb_bias.hpp);
 //   - chi-square gate plus Huber down-weighting and an absolute innovation bound (uwb_update.hpp);
-//   - degenerate geometry: a range model that is invalid at the anchor (skipped), and the height
-//     band of UwbMultilatParams applied to the state by projection after each update (p moved back
-//     into the band, the velocity component pushing it out removed). With near-coplanar anchors
-//     this keeps the tag on the physically plausible side (e.g. above the floor).
+//   - degenerate geometry: the range model is invalid at an anchor (range skipped); with coplanar
+//     anchors a state leaving the plausible height band of UwbMultilatParams is mirrored through
+//     the anchor plane (the mirror fits the ranges as well), else projected onto the band; with
+//     near-collinear anchors a weak height prior holds the unobservable rotation about their line;
+//     one anchor rejected recheck_after_anchor_rejections times in a row triggers a
+//     multilateration check that replaces the state only if the latest ranges fit together;
 //   - every update through joseph_update() (Joseph form, symmetrised, finiteness checked);
 //   - diagnostics of every range returned (innovation, S, test ratio, weight, rejected, status).
 // Time never enters as an absolute value (UNIX seconds do not fit float): the caller passes the
@@ -143,7 +145,7 @@ struct UwbRobustParams {
   UwbMotionModel motion = UwbMotionModel::kConstantVelocity;
   /// Range noise sigma, R = sigma^2 [m]. Default 0.25 m: the clean-link spread of rcv_uwb is
   /// 5-15 cm, plus a pose-dependent bias of +-0.15 m that is correlated over seconds; 0.25 m was
-  /// the best of 0.08-0.3 on rcv_uwb sequence 1 (README "UWB localization").
+  /// the best of 0.08-0.3 on rcv_uwb sequence 1 (host-sim/uwb/README.md).
   T range_sigma_m = T(0.25);
   /// Random walk: position PSD, Q = q dt I [m^2/s].
   T pos_psd_m2_s = T(0.05);
