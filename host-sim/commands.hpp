@@ -17,5 +17,6 @@ int cmd_uwb_static(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_eval_arm(int argc, char** argv);
 int cmd_eval_fusion(int argc, char** argv);
+int cmd_uwb_sim(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

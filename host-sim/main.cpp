@@ -38,6 +38,9 @@ const Command kCommands[] = {
      "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb [--init-from-reference]"},
     {"eval-fusion", cmd_eval_fusion,
      "eval-fusion [DIR ...] [--simulate] [--seeds N,..] [--nlos P] [--mag-disturbance UT] [--smooth]"},
+    {"uwb-sim", cmd_uwb_sim,
+     "uwb-sim [--rounds N] [--seed S] [--distance M] [--tag-ppm P] [--anchor-ppm P] [--noise M] "
+     "[--loss P] [--nlos P] [--trace OUT.trace]"},
 };
 
 void print_usage(std::FILE* f) {
