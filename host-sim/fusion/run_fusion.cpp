@@ -15,17 +15,6 @@ using V3 = Eigen::Vector3d;
 
 namespace {
 
-V3 mean_of(const std::vector<RecImuRow>& rows, double until_s, int which) {
-  V3 s = V3::Zero();
-  int n = 0;
-  for (const RecImuRow& r : rows) {
-    if (r.t_s - rows.front().t_s > until_s && n > 0) break;
-    s += which == 0 ? r.gyr_rad_s : which == 1 ? r.acc_m_s2 : r.mag_uT;
-    ++n;
-  }
-  return s / std::max(n, 1);
-}
-
 struct RangeEvent {
   double t_s;
   k::Segment tag;
@@ -38,17 +27,7 @@ struct RangeEvent {
 bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
                 std::string& error) {
   out = FusionRunResult{};
-  if (rec.imu_ua.empty() || rec.imu_ua.size() != rec.imu_fa.size()) {
-    error = "imu_upper_arm.csv and imu_forearm.csv must have the same, non-zero number of rows";
-    return false;
-  }
-  for (std::size_t i = 0; i < rec.imu_ua.size(); ++i) {
-    if (std::abs(rec.imu_ua[i].t_s - rec.imu_fa[i].t_s) > 1e-6) {
-      error =
-          "imu_forearm.csv:" + std::to_string(i + 2) + ": t_s differs from imu_upper_arm.csv's row";
-      return false;
-    }
-  }
+  if (!check_imu_streams_paired(rec, error)) return false;
   if (rec.anchors.size() != static_cast<std::size_t>(k::ArmFusionIdx::kAnchors)) {
     error = "anchors.csv: best needs exactly 4 anchors, the recording has " +
             std::to_string(rec.anchors.size());
@@ -93,11 +72,15 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     q_ua = rec.reference.front().q_nav_ua;
     q_fa = rec.reference.front().q_nav_fa;
   } else {
-    k::quat_from_acc_mag<double>(mean_of(rec.imu_ua, w, 1), mean_of(rec.imu_ua, w, 2), q_ua);
-    k::quat_from_acc_mag<double>(mean_of(rec.imu_fa, w, 1), mean_of(rec.imu_fa, w, 2), q_fa);
+    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_ua, w, ImuField::kAcc),
+                                 imu_start_mean(rec.imu_ua, w, ImuField::kMag), q_ua);
+    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_fa, w, ImuField::kAcc),
+                                 imu_start_mean(rec.imu_fa, w, ImuField::kMag), q_fa);
   }
-  const V3 b_ua = opt.still_s > 0 ? mean_of(rec.imu_ua, opt.still_s, 0) : V3::Zero();
-  const V3 b_fa = opt.still_s > 0 ? mean_of(rec.imu_fa, opt.still_s, 0) : V3::Zero();
+  const V3 b_ua =
+      opt.still_s > 0 ? imu_start_mean(rec.imu_ua, opt.still_s, ImuField::kGyr) : V3::Zero();
+  const V3 b_fa =
+      opt.still_s > 0 ? imu_start_mean(rec.imu_fa, opt.still_s, ImuField::kGyr) : V3::Zero();
 
   k::ArmFusionParams<double> prm = opt.params;
   prm.sample_period_s = dt;
@@ -106,7 +89,7 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
   for (int a = 0; a < k::ArmFusionIdx::kAnchors; ++a)
     anchors[a].p_nav_m = rec.anchors[static_cast<std::size_t>(a)].p_nav_m;
   f.set_anchors(anchors, k::ArmFusionIdx::kAnchors);
-  f.reset(q_ua, q_fa, b_ua, b_fa, mean_of(rec.imu_ua, w, 2));
+  f.reset(q_ua, q_fa, b_ua, b_fa, imu_start_mean(rec.imu_ua, w, ImuField::kMag));
   f.state().gyr_prev_ua_rad_s = rec.imu_ua.front().gyr_rad_s;
   f.state().gyr_prev_fa_rad_s = rec.imu_fa.front().gyr_rad_s;
   f.state().has_prev_gyr = true;

@@ -174,17 +174,6 @@ std::vector<UwbFix> uwb_fixes(const Recording& rec, const std::vector<RecRangeRo
 
 namespace {
 
-V3 mean_of(const std::vector<RecImuRow>& rows, double until_s, int which) {
-  V3 s = V3::Zero();
-  int n = 0;
-  for (const RecImuRow& r : rows) {
-    if (r.t_s - rows.front().t_s > until_s && n > 0) break;
-    s += which == 0 ? r.gyr_rad_s : which == 1 ? r.acc_m_s2 : r.mag_uT;
-    ++n;
-  }
-  return s / std::max(n, 1);
-}
-
 k::ImuSample<double> sample(const RecImuRow& r) {
   k::ImuSample<double> s;
   s.gyr_rad_s = r.gyr_rad_s;
@@ -198,17 +187,7 @@ k::ImuSample<double> sample(const RecImuRow& r) {
 bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& out,
                     std::string& error) {
   out = ArmEstimate{};
-  if (rec.imu_ua.empty() || rec.imu_ua.size() != rec.imu_fa.size()) {
-    error = "imu_upper_arm.csv and imu_forearm.csv must have the same, non-zero number of rows";
-    return false;
-  }
-  for (std::size_t i = 0; i < rec.imu_ua.size(); ++i) {
-    if (std::abs(rec.imu_ua[i].t_s - rec.imu_fa[i].t_s) > 1e-6) {
-      error =
-          "imu_forearm.csv:" + std::to_string(i + 2) + ": t_s differs from imu_upper_arm.csv's row";
-      return false;
-    }
-  }
+  if (!check_imu_streams_paired(rec, error)) return false;
   if (opt.init_from_reference && rec.reference.empty()) {
     error = "--init-from-reference: the recording has no reference.csv";
     return false;
@@ -226,14 +205,18 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
     p_fa = rec.reference.front().p_fa_m;
   } else {
     const double w = std::max(opt.still_s, dt);
-    k::quat_from_acc_mag<double>(mean_of(rec.imu_ua, w, 1), mean_of(rec.imu_ua, w, 2), q_ua);
-    k::quat_from_acc_mag<double>(mean_of(rec.imu_fa, w, 1), mean_of(rec.imu_fa, w, 2), q_fa);
+    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_ua, w, ImuField::kAcc),
+                                 imu_start_mean(rec.imu_ua, w, ImuField::kMag), q_ua);
+    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_fa, w, ImuField::kAcc),
+                                 imu_start_mean(rec.imu_fa, w, ImuField::kMag), q_fa);
     const auto pose = k::arm_forward(arm, q_ua, q_fa);
     p_ua = pose.unit_ua_m;
     p_fa = pose.unit_fa_m;
   }
-  const V3 bias_ua = opt.still_s > 0 ? mean_of(rec.imu_ua, opt.still_s, 0) : V3::Zero();
-  const V3 bias_fa = opt.still_s > 0 ? mean_of(rec.imu_fa, opt.still_s, 0) : V3::Zero();
+  const V3 bias_ua =
+      opt.still_s > 0 ? imu_start_mean(rec.imu_ua, opt.still_s, ImuField::kGyr) : V3::Zero();
+  const V3 bias_fa =
+      opt.still_s > 0 ? imu_start_mean(rec.imu_fa, opt.still_s, ImuField::kGyr) : V3::Zero();
 
   k::MadgwickParams<double> mp;
   mp.sample_period_s = dt;

@@ -1,5 +1,6 @@
 #include "sim/recording.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -354,6 +355,33 @@ bool read_recording(const std::string& dir, Recording& rec, std::string& error) 
   const std::string ref = dir + "/reference.csv";
   if (std::filesystem::exists(ref) && !read_reference(ref, rec.reference, error)) return false;
   return true;
+}
+
+bool check_imu_streams_paired(const Recording& rec, std::string& error) {
+  if (rec.imu_ua.empty() || rec.imu_ua.size() != rec.imu_fa.size()) {
+    error = "imu_upper_arm.csv and imu_forearm.csv must have the same, non-zero number of rows";
+    return false;
+  }
+  for (std::size_t i = 0; i < rec.imu_ua.size(); ++i) {
+    if (std::abs(rec.imu_ua[i].t_s - rec.imu_fa[i].t_s) > 1e-6) {
+      error =
+          "imu_forearm.csv:" + std::to_string(i + 2) + ": t_s differs from imu_upper_arm.csv's row";
+      return false;
+    }
+  }
+  return true;
+}
+
+Eigen::Vector3d imu_start_mean(const std::vector<RecImuRow>& rows, double window_s,
+                               ImuField field) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const RecImuRow& r : rows) {
+    if (r.t_s - rows.front().t_s > window_s && n > 0) break;
+    s += field == ImuField::kGyr ? r.gyr_rad_s : field == ImuField::kAcc ? r.acc_m_s2 : r.mag_uT;
+    ++n;
+  }
+  return s / std::max(n, 1);
 }
 
 }  // namespace bracelet::hostsim

@@ -58,4 +58,14 @@ bool write_recording(const std::string& dir, const Recording& rec, std::string& 
 /// Reads the folder. False with `error` naming file:line and what is wrong.
 bool read_recording(const std::string& dir, Recording& rec, std::string& error);
 
+/// The two IMU streams must have the same, non-zero number of rows at the same times (within 1 us),
+/// as the arm methods step both units per tick. False with `error` naming the first bad row.
+bool check_imu_streams_paired(const Recording& rec, std::string& error);
+
+enum class ImuField { kGyr, kAcc, kMag };
+
+/// Mean of one IMU field over the first `window_s` seconds of `rows` (at least the first row): the
+/// still start used for the initial orientation and the gyro bias. Zero for no rows.
+Eigen::Vector3d imu_start_mean(const std::vector<RecImuRow>& rows, double window_s, ImuField field);
+
 }  // namespace bracelet::hostsim
