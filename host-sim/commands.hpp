@@ -16,6 +16,9 @@ int cmd_eval_uwb_rcv(int argc, char** argv);
 int cmd_uwb_static(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_eval_arm(int argc, char** argv);
+int cmd_run_recording(int argc, char** argv);
+int cmd_bundle_motions(int argc, char** argv);
+int cmd_run_bundle(int argc, char** argv);
 int cmd_eval_fusion(int argc, char** argv);
 int cmd_uwb_sim(int argc, char** argv);
 

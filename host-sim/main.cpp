@@ -38,6 +38,12 @@ const Command kCommands[] = {
      "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb [--init-from-reference]"},
     {"eval-fusion", cmd_eval_fusion,
      "eval-fusion [DIR ...] [--simulate] [--seeds N,..] [--nlos P] [--mag-disturbance UT] [--smooth]"},
+    {"run-recording", cmd_run_recording,
+     "run-recording DIR --method M --out OUTDIR [--init-from-reference] [--trace-out FILE]"},
+    {"bundle-motions", cmd_bundle_motions,
+     "bundle-motions --out DIR [--profile paper] [--seed N] [--motions 1,2,3]"},
+    {"run-bundle", cmd_run_bundle,
+     "run-bundle DIR --out OUTDIR [--methods a,b,..] [--init-from-reference] [--no-plots]"},
     {"uwb-sim", cmd_uwb_sim,
      "uwb-sim [--rounds N] [--seed S] [--distance M] [--tag-ppm P] [--anchor-ppm P] [--noise M] "
      "[--loss P] [--nlos P] [--trace OUT.trace]"},

@@ -16,7 +16,8 @@ host_pkgs=(
   libmatio-dev           # MATLAB 5 reader for the BROAD trials
   libgpiod-dev           # GPIO on the Linux SBC (1.6 API on Debian 12)
   libusb-1.0-0-dev       # USB-to-SPI/I2C bridges
-  zlib1g-dev
+  zlib1g-dev             # gzip traces and CSVs (host-sim/io/text_file.hpp)
+  liblzma-dev            # xz: the bundled node traces
 )
 target_pkgs=(
   g++-aarch64-linux-gnu
@@ -25,7 +26,7 @@ target_pkgs=(
   python3                # toolchain/trace_pack.py, footprint.py, compare_quat_csv.py
   # arm64 multiarch for the aarch64 build of the `bracelet` program and host-sim (make targets).
   # libmatio-dev:arm64 conflicts with libmatio-dev (libhdf5-dev); the runtime library suffices.
-  libgpiod-dev:arm64 libusb-1.0-0-dev:arm64 libmatio11:arm64
+  libgpiod-dev:arm64 libusb-1.0-0-dev:arm64 libmatio11:arm64 zlib1g-dev:arm64 liblzma-dev:arm64
 )
 
 pkgs=("${host_pkgs[@]}")

@@ -1,5 +1,7 @@
 #include "io/csv.hpp"
 
+#include "io/text_file.hpp"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -30,11 +32,10 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 bool CsvReader::open(const std::string& path, std::string& error) {
   path_ = path;
   line_ = 0;
-  in_.open(path);
-  if (!in_) {
-    error = path + ": cannot open";
-    return false;
-  }
+  std::string text;
+  if (!read_text_file(path, text, error)) return false;
+  in_.clear();
+  in_.str(std::move(text));
   std::string l;
   while (std::getline(in_, l)) {
     ++line_;

@@ -1,7 +1,7 @@
 // A small CSV reader for numeric tables with a header line. Errors name the file and line.
 #pragma once
 
-#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -9,8 +9,8 @@ namespace bracelet::hostsim {
 
 class CsvReader {
  public:
-  /// Opens `path` and reads the header. False with `error` set when the file cannot be read or is
-  /// empty.
+  /// Opens `path` (plain or gzip, io/text_file.hpp) and reads the header. False with `error` set
+  /// when the file cannot be read or is empty.
   bool open(const std::string& path, std::string& error);
   /// Index of a header column, -1 if absent.
   int column(const std::string& name) const;
@@ -25,7 +25,7 @@ class CsvReader {
   const std::string& path() const { return path_; }
 
  private:
-  std::ifstream in_;
+  std::istringstream in_;
   std::string path_;
   std::vector<std::string> header_;
   std::size_t line_ = 0;

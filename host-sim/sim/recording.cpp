@@ -1,5 +1,7 @@
 #include "sim/recording.hpp"
 
+#include "io/text_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -289,9 +291,7 @@ bool read_arm(const std::string& path, Recording& rec, std::string& error) {
   return true;
 }
 
-}  // namespace
-
-bool write_recording(const std::string& dir, const Recording& rec, std::string& error) {
+bool write_anchors_arm(const std::string& dir, const Recording& rec, std::string& error) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) {
@@ -319,28 +319,39 @@ bool write_recording(const std::string& dir, const Recording& rec, std::string& 
   arm.set("units", units);
   if (rec.arm_extra.is_object())
     for (const auto& kv : rec.arm_extra.members()) arm.set(kv.first, kv.second);
-  if (!write_text(dir + "/arm.json", arm.dump(2) + "\n", error)) return false;
+  return write_text(dir + "/arm.json", arm.dump(2) + "\n", error);
+}
 
+bool write_reference(const std::string& path, const Recording& rec, std::string& error) {
+  std::string r =
+      "t_s,ua_x,ua_y,ua_z,ua_qw,ua_qx,ua_qy,ua_qz,fa_x,fa_y,fa_z,fa_qw,fa_qx,fa_qy,fa_qz\n";
+  r.reserve(rec.reference.size() * 200);
+  for (const RecRefRow& x : rec.reference) {
+    r += fmt(x.t_s);
+    for (int i = 0; i < 3; ++i) r += "," + fmt(x.p_ua_m(i));
+    for (int i = 0; i < 4; ++i) r += "," + fmt(x.q_nav_ua(i));
+    for (int i = 0; i < 3; ++i) r += "," + fmt(x.p_fa_m(i));
+    for (int i = 0; i < 4; ++i) r += "," + fmt(x.q_nav_fa(i));
+    r += "\n";
+  }
+  return write_text_file(path, r, error);
+}
+
+}  // namespace
+
+bool write_recording(const std::string& dir, const Recording& rec, std::string& error) {
+  if (!write_anchors_arm(dir, rec, error)) return false;
   if (!write_imu(dir + "/imu_upper_arm.csv", rec.imu_ua, error) ||
       !write_imu(dir + "/imu_forearm.csv", rec.imu_fa, error) ||
       !write_uwb(dir + "/uwb_upper_arm.csv", rec.uwb_ua, error) ||
       !write_uwb(dir + "/uwb_forearm.csv", rec.uwb_fa, error))
     return false;
-  if (!rec.reference.empty()) {
-    std::string r =
-        "t_s,ua_x,ua_y,ua_z,ua_qw,ua_qx,ua_qy,ua_qz,fa_x,fa_y,fa_z,fa_qw,fa_qx,fa_qy,fa_qz\n";
-    r.reserve(rec.reference.size() * 200);
-    for (const RecRefRow& x : rec.reference) {
-      r += fmt(x.t_s);
-      for (int i = 0; i < 3; ++i) r += "," + fmt(x.p_ua_m(i));
-      for (int i = 0; i < 4; ++i) r += "," + fmt(x.q_nav_ua(i));
-      for (int i = 0; i < 3; ++i) r += "," + fmt(x.p_fa_m(i));
-      for (int i = 0; i < 4; ++i) r += "," + fmt(x.q_nav_fa(i));
-      r += "\n";
-    }
-    if (!write_text(dir + "/reference.csv", r, error)) return false;
-  }
-  return true;
+  return rec.reference.empty() || write_reference(dir + "/reference.csv", rec, error);
+}
+
+bool write_recording_meta(const std::string& dir, const Recording& rec, std::string& error) {
+  return write_anchors_arm(dir, rec, error) &&
+         (rec.reference.empty() || write_reference(dir + "/reference.csv.xz", rec, error));
 }
 
 bool read_recording(const std::string& dir, Recording& rec, std::string& error) {
@@ -352,9 +363,21 @@ bool read_recording(const std::string& dir, Recording& rec, std::string& error) 
       !read_uwb(dir + "/uwb_upper_arm.csv", rec.anchors, rec.uwb_ua, error) ||
       !read_uwb(dir + "/uwb_forearm.csv", rec.anchors, rec.uwb_fa, error))
     return false;
-  const std::string ref = dir + "/reference.csv";
-  if (std::filesystem::exists(ref) && !read_reference(ref, rec.reference, error)) return false;
+  return read_reference_if_there(dir, rec, error);
+}
+
+bool read_reference_if_there(const std::string& dir, Recording& rec, std::string& error) {
+  for (const char* name : {"/reference.csv", "/reference.csv.xz"}) {
+    const std::string ref = dir + name;
+    if (std::filesystem::exists(ref)) return read_reference(ref, rec.reference, error);
+  }
   return true;
+}
+
+bool read_recording_meta(const std::string& dir, Recording& rec, std::string& error) {
+  rec = Recording{};
+  return read_anchors(dir + "/anchors.csv", rec.anchors, error) &&
+         read_arm(dir + "/arm.json", rec, error) && read_reference_if_there(dir, rec, error);
 }
 
 bool check_imu_streams_paired(const Recording& rec, std::string& error) {

@@ -54,9 +54,17 @@ struct Recording {
 
 /// Writes the folder (created if missing). False with `error` set on failure.
 bool write_recording(const std::string& dir, const Recording& rec, std::string& error);
+/// Writes anchors.csv, arm.json and (if any) reference.csv.xz only: a bundled node trace's folder
+/// (the IMU and UWB streams are in the trace).
+bool write_recording_meta(const std::string& dir, const Recording& rec, std::string& error);
 
-/// Reads the folder. False with `error` naming file:line and what is wrong.
+/// Reads the folder. False with `error` naming file:line and what is wrong. reference.csv may also
+/// be xz-compressed as reference.csv.xz (io/text_file.hpp).
 bool read_recording(const std::string& dir, Recording& rec, std::string& error);
+/// Only anchors.csv, arm.json and the reference if there (a bundled node trace's folder).
+bool read_recording_meta(const std::string& dir, Recording& rec, std::string& error);
+/// Reads reference.csv or reference.csv.xz into rec.reference when one is there.
+bool read_reference_if_there(const std::string& dir, Recording& rec, std::string& error);
 
 /// The two IMU streams must have the same, non-zero number of rows at the same times (within 1 us),
 /// as the arm methods step both units per tick. False with `error` naming the first bad row.

@@ -1,6 +1,8 @@
 // Trace text writer and parser (format: TRACE_FORMAT.md).
 #include "trace/trace.hpp"
 
+#include "io/text_file.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -445,29 +447,13 @@ bool parse_trace(const std::string& text, const std::string& source, Trace& out,
 }
 
 bool load_trace(const std::string& path, Trace& out, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot open (" + std::strerror(errno) + ")";
-    return false;
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_trace(ss.str(), path, out, error);
+  std::string text;
+  if (!read_text_file(path, text, error)) return false;
+  return parse_trace(text, path, out, error);
 }
 
 bool save_trace(const std::string& path, const Trace& t, std::string& error) {
-  std::ofstream o(path, std::ios::binary);
-  if (!o) {
-    error = path + ": cannot create (" + std::strerror(errno) + ")";
-    return false;
-  }
-  o << format_trace(t);
-  o.close();
-  if (!o) {
-    error = path + ": write failed";
-    return false;
-  }
-  return true;
+  return write_text_file(path, format_trace(t), error);
 }
 
 }  // namespace bracelet::hostsim::trace

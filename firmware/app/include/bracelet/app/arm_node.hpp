@@ -1,0 +1,214 @@
+// The node loop: the one scheduler of the bracelet (issue 5). One tick per MPU-9250 sample of the
+// upper-arm unit (100 Hz, driven by its data-ready interrupt):
+//
+//   1. each unit: wait for its data-ready edge, read the sample (ImuUnit: faults counted, the
+//      driver re-initialised after a run of failures);
+//   2. the unit whose slot it is (upper arm at tick % 10 == 0, forearm at tick % 10 == 5): one
+//      DS-TWR round with the four anchors, run inside the tick: start_round(), then wait for the
+//      DW1000 IRQ (level: an IRQ already pending returns at once) and step the tag until the round
+//      ends or its slot budget (8 ms) is spent. A round that is not over by then keeps running: the
+//      tag is stepped once per tick until it ends (its late exchanges then fail and are gaps);
+//      a round due while the previous one still runs is skipped and counted;
+//   3. the fusion method's step with this tick's samples and the round's ranges;
+//   4. one output record (node_record.hpp) on the link.
+// Nothing blocks longer than a data-ready timeout (15 ms): a missed interrupt, a lost UWB round or
+// a link that refuses a record is counted and the loop goes on.
+//
+// Start: the first `align_ticks` usable samples (2 s; the subject holds still, as in the paper's
+// trials) are the alignment: the gyro bias (eq. 28's b) is their mean gyro, the initial
+// orientation comes from their mean accelerometer and magnetometer (or is given, as the paper
+// takes it from motion capture), and the filters start after it. During the alignment the record
+// holds the pose of the running means, flagged kUnitAligning. The UWB EKF runs from tick 0.
+//
+// Methods (ArmNodeParams::method; the paper's names):
+//   imu_euler, imu_rk4     ArmImuOnly (Madgwick eq. 7/20 or 8/21 per segment, positions through the
+//                          arm model)
+//   uwb                    the paper's UWB EKF (eq. 22-26) per tag, its position held between
+//                          rounds, reported as the unit's position
+//   imu_uwb                the paper's IMU/UWB KF per segment (eq. 27-37) as written, fed the EKF's
+//                          tag positions
+//   imu_uwb_corrected      the same with the fixes of imu_uwb.hpp
+//   best                   ArmFusion (issue 8): one tightly coupled filter over the arm, fed the
+//                          raw DS-TWR ranges
+// The same loop runs on host-sim (ArmBench device models, or a replayed trace), Linux and the MCU:
+// only main() and the HAL differ. No heap, no exceptions, no I/O but the HAL.
+//
+// One unit: a node with only the upper-arm unit runs every method but `best` on that segment; the
+// forearm fields of the record are zero. (The kernels step two segments; the node feeds the upper
+// arm's sample to both and reports the upper arm only.)
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "bracelet/app/imu_unit.hpp"
+#include "bracelet/app/node_record.hpp"
+#include "bracelet/drivers/mpu9250/mpu9250.hpp"
+#include "bracelet/dw1000/dw1000.hpp"
+#include "bracelet/dw1000/twr.hpp"
+#include "bracelet/hal/interfaces.hpp"
+#include "bracelet/kernels/arm_fusion.hpp"
+#include "bracelet/kernels/arm_imu_only.hpp"
+#include "bracelet/kernels/arm_model.hpp"
+#include "bracelet/kernels/imu_uwb.hpp"
+#include "bracelet/kernels/uwb_ekf.hpp"
+
+namespace bracelet::app {
+
+enum class ArmMethod : std::uint8_t {
+  kImuEuler = 0,
+  kImuRk4 = 1,
+  kUwb = 2,
+  kImuUwb = 3,
+  kImuUwbCorrected = 4,
+  kBest = 5,
+};
+inline constexpr int kArmMethodCount = 6;
+/// "imu_euler", "imu_rk4", "uwb", "imu_uwb", "imu_uwb_corrected", "best".
+const char* to_string(ArmMethod m);
+/// False for an unknown name (m untouched).
+bool parse_arm_method(const char* name, ArmMethod& m);
+
+/// Anchors the node ranges to (the paper: four, in a cube around the subject).
+inline constexpr int kNodeAnchors = 4;
+
+/// The hardware of one sensor unit, owned by main() (drivers constructed on the HAL).
+struct UnitHardware {
+  drivers::mpu9250::Mpu9250* imu = nullptr;
+  std::uint32_t imu_int_line = 0;  ///< GPIO line of the MPU-9250 INT pin
+  dw1000::Dw1000* radio = nullptr;
+  dw1000::TwrTag* tag = nullptr;     ///< its DS-TWR initiator role (anchors in TagParams order)
+  std::uint32_t radio_irq_line = 0;  ///< GPIO line of the DW1000 IRQ pin (active high, level)
+};
+
+template <typename T>
+struct ArmNodeParams {
+  ArmMethod method = ArmMethod::kImuUwbCorrected;
+  /// Arm model: shoulder, segment lengths, unit and tag lever arms (arm.json).
+  kernels::ArmParams<T> arm{};
+  /// Anchor positions, navigation frame [m], in the order of the tags' TagParams::anchors.
+  kernels::Vec3<T> anchors_nav_m[kNodeAnchors] = {};
+  /// Sample period of the IMUs [s] (100 Hz).
+  T sample_period_s = T(0.01);
+  /// Alignment at start [ticks with a usable sample of every unit]. 200 = 2 s.
+  std::uint16_t align_ticks = 200;
+  /// Initial orientations given (e.g. from motion capture) instead of the alignment's; the
+  /// alignment still estimates the gyro bias.
+  bool initial_pose_given = false;
+  kernels::Quat<T> q0_nav_ua = kernels::quat_identity<T>();
+  kernels::Quat<T> q0_nav_fa = kernels::quat_identity<T>();
+  /// Initial unit positions with initial_pose_given (imu_uwb*: the paper's start); otherwise, and
+  /// when not finite, from the arm model.
+  kernels::Vec3<T> p0_ua_nav_m = kernels::Vec3<T>::Zero();
+  kernels::Vec3<T> p0_fa_nav_m = kernels::Vec3<T>::Zero();
+  bool initial_position_given = false;
+  /// A DS-TWR round per unit every uwb_period_ticks, unit u in the tick with
+  /// tick % period == uwb_phase_ticks[u].
+  std::uint16_t uwb_period_ticks = 10;
+  std::uint16_t uwb_phase_ticks[2] = {0, 5};
+  /// A round's slot in its tick [us after the data-ready edge]; the next edge comes at 10 ms.
+  std::uint32_t round_budget_us = 8000;
+  /// Longest single wait for the DW1000 IRQ inside a round [us] (the tag's watchdog runs between).
+  std::uint32_t radio_wait_us = 1000;
+  ImuUnitParams imu{};                    ///< int_line is taken from UnitHardware
+  kernels::MadgwickParams<T> madgwick{};  ///< beta; integration is the method's
+  kernels::ImuUwbParams<T> imu_uwb{};     ///< fixes are the method's
+  kernels::UwbPaperParams<T> uwb{};
+  kernels::ArmFusionParams<T> best{};
+};
+
+/// What the loop counted since init (monotonic).
+struct ArmNodeCounters {
+  std::uint32_t ticks = 0;
+  std::uint32_t ticks_without_sample = 0;  ///< ticks where some unit had no usable sample
+  ImuNodeCounters imu[2];
+  std::uint32_t rounds_started[2] = {0, 0};
+  std::uint32_t rounds_done[2] = {0, 0};
+  std::uint32_t rounds_over_budget[2] = {0, 0};  ///< rounds still running at the end of their slot
+  std::uint32_t rounds_skipped[2] = {0, 0};      ///< due while the previous one still ran
+  std::uint32_t ranges_ok[2] = {0, 0};
+  std::uint32_t range_gaps[2] = {0, 0};    ///< anchors without a range in a finished round
+  std::uint32_t uwb_fixes[2] = {0, 0};     ///< rounds that gave a UWB measurement
+  std::uint32_t radio_faults[2] = {0, 0};  ///< GPIO faults while waiting for the DW1000
+  std::uint32_t link_faults = 0;           ///< records the link refused
+  std::uint32_t filter_faults = 0;         ///< filter steps that were skipped or kept their state
+};
+
+enum class ArmTick : std::uint8_t {
+  kRecord,   ///< a tick ran and a record was produced (record())
+  kStopped,  ///< the HAL has nothing more: the loop ends
+};
+
+template <typename T>
+class ArmNode {
+ public:
+  using V3 = kernels::Vec3<T>;
+  using Quat = kernels::Quat<T>;
+
+  /// units: 1 (upper arm) or 2 (upper arm, forearm). `link` may be null (no output).
+  ArmNode(const UnitHardware* units, int n_units, hal::Gpio& gpio, hal::Clock& clock,
+          hal::Link* link, const ArmNodeParams<T>& params);
+
+  /// Initialises every driver (IMUs, radios). False on the first failure; `failed_unit` and
+  /// `failed_radio` (true: the DW1000) say which.
+  bool init(int& failed_unit, bool& failed_radio);
+  /// One tick (see the file comment).
+  ArmTick tick();
+
+  const NodeRecord& record() const { return record_; }
+  const ArmNodeCounters& counters() const { return counters_; }
+  const ArmNodeParams<T>& params() const { return params_; }
+  int units() const { return n_units_; }
+  bool aligned() const { return aligned_; }
+  /// The last finished round of unit u (valid after its kUnitUwbRound flag).
+  const dw1000::RangingRound& last_round(int u) const { return round_[u]; }
+
+ private:
+  struct Sum {
+    V3 gyr = V3::Zero(), acc = V3::Zero(), mag = V3::Zero();
+    int n = 0, n_mag = 0;
+  };
+  void service_radio(int u, std::uint32_t tick_in_period, std::uint64_t t_tick_us,
+                     std::uint16_t& unit_flags);
+  void finish_round(int u, std::uint16_t& unit_flags);
+  void align_step();
+  void start_filters();
+  void filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2]);
+  void fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[2]);
+  V3 tag_from_orientation(int u, const Quat& q) const;
+
+  UnitHardware hw_[2];
+  int n_units_;
+  hal::Gpio& gpio_;
+  hal::Clock& clock_;
+  hal::Link* link_;
+  ArmNodeParams<T> params_;
+  ImuUnit imu0_, imu1_;
+  ImuUnit* imu_[2];
+  kernels::ImuSample<T> sample_[2];
+  bool mag_valid_[2] = {false, false};
+  Sum sum_[2];
+  bool aligned_ = false;
+  Quat q_align_[2];
+  V3 bias_[2] = {V3::Zero(), V3::Zero()};
+
+  kernels::UwbPaperEkf<T> ekf_[2];
+  bool ekf_started_ = false;
+  bool ekf_has_fix_[2] = {false, false};
+  dw1000::RangingRound round_[2];
+  bool round_running_[2] = {false, false};
+  V3 fix_[2] = {V3::Zero(), V3::Zero()};
+
+  kernels::ArmImuOnly<T> imu_only_;
+  kernels::ImuUwbArm<T> imu_uwb_;
+  kernels::ArmFusion<T> best_;
+
+  ArmNodeCounters counters_;
+  NodeRecord record_;
+  std::uint32_t tick_ = 0;
+};
+
+extern template class ArmNode<double>;
+extern template class ArmNode<float>;
+
+}  // namespace bracelet::app
