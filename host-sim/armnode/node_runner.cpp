@@ -142,6 +142,7 @@ bool run_node_live(const Recording& rec, const NodeRunOptions& opt, trace::Trace
     error = e.what();
     return false;
   }
+  if (opt.configure_bench) opt.configure_bench(*bench);
   trace::Recorder recorder(bench->clock());
   trace::RecordingSpi rspi(bench->spi(), recorder);
   trace::RecordingGpio rgpio(bench->gpio(), recorder);

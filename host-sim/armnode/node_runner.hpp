@@ -9,6 +9,7 @@
 // t_s = t0_s + (t_us - start_us) 1e-6.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct NodeRunOptions {
   node::ArmBenchParams bench{};
   /// Delay from the end of the node's init to the first IMU sample [us].
   std::uint64_t first_sample_delay_us = 10000;
+  /// Live runs: called on the bench before the node starts (fault injection in tests: drop_edge,
+  /// dead_rounds).
+  std::function<void(node::ArmBench&)> configure_bench;
 };
 
 struct NodeRunOutput {

@@ -134,6 +134,7 @@ template <typename T>
 bool ArmNode<T>::init(int& failed_unit, bool& failed_radio) {
   counters_ = ArmNodeCounters{};
   tick_ = 0;
+  have_prev_tick_ = false;
   aligned_ = false;
   ekf_started_ = false;
   for (int u = 0; u < 2; ++u) {
@@ -479,7 +480,29 @@ ArmTick ArmNode<T>::tick() {
   }
   ++counters_.ticks;
   if (!all_samples) ++counters_.ticks_without_sample;
-  const std::uint64_t t_tick = imu_[0]->t_us();
+  // The tick's time: its data-ready edge; after a missed edge the poll found the sample expected
+  // one period after the previous one.
+  const auto period_us =
+      static_cast<std::uint64_t>(static_cast<double>(params_.sample_period_s) * 1e6 + 0.5);
+  std::uint64_t t_tick = imu_[0]->t_us();
+  if (!imu_[0]->edge_ok() && have_prev_tick_ && t_tick > t_prev_tick_)
+    t_tick = t_prev_tick_ + period_us;
+  if (have_prev_tick_ && period_us > 0 && t_tick > t_prev_tick_) {
+    // Samples the chip overwrote (a missed edge, then the next one): keep the schedule and the
+    // filters' time, stepping once per lost sample with the sample held.
+    std::uint64_t lost = (t_tick - t_prev_tick_ + period_us / 2) / period_us;
+    lost = lost > 0 ? lost - 1 : 0;
+    if (lost > params_.max_lost_samples) lost = params_.max_lost_samples;
+    counters_.samples_lost += static_cast<std::uint32_t>(lost);
+    tick_ += static_cast<std::uint32_t>(lost);
+    if (aligned_) {
+      const bool none[2] = {false, false};
+      std::uint16_t ignore[2] = {0, 0};
+      for (std::uint64_t j = 0; j < lost; ++j) filter_step(none, ignore);
+    }
+  }
+  t_prev_tick_ = t_tick;
+  have_prev_tick_ = true;
 
   if (!ekf_started_ && all_samples) {
     // The UWB EKFs start at the tags' positions in the first sample's pose (the paper starts its

@@ -12,7 +12,10 @@
 //   3. the fusion method's step with this tick's samples and the round's ranges;
 //   4. one output record (node_record.hpp) on the link.
 // Nothing blocks longer than a data-ready timeout (15 ms): a missed interrupt, a lost UWB round or
-// a link that refuses a record is counted and the loop goes on.
+// a link that refuses a record is counted and the loop goes on. After a missed edge the tick polls
+// the chip; a sample that was overwritten before it was read (the edge after a missed one comes
+// 20 ms after the previous) is counted in samples_lost, the tick number skips it (so the UWB
+// schedule stays on time) and the filters step once more with the sample held.
 //
 // Start: the first `align_ticks` usable samples (2 s; the subject holds still, as in the paper's
 // trials) are the alignment: the gyro bias (eq. 28's b) is their mean gyro, the initial
@@ -110,7 +113,10 @@ struct ArmNodeParams {
   std::uint32_t round_budget_us = 8000;
   /// Longest single wait for the DW1000 IRQ inside a round [us] (the tag's watchdog runs between).
   std::uint32_t radio_wait_us = 1000;
-  ImuUnitParams imu{};                    ///< int_line is taken from UnitHardware
+  ImuUnitParams imu{};  ///< int_line is taken from UnitHardware
+  /// Most lost samples (gap between data-ready edges / period - 1) made up by held-sample filter
+  /// steps in one tick; a longer gap is counted in full but stepped over only this far.
+  std::uint32_t max_lost_samples = 10;
   kernels::MadgwickParams<T> madgwick{};  ///< beta; integration is the method's
   kernels::ImuUwbParams<T> imu_uwb{};     ///< fixes are the method's
   kernels::UwbPaperParams<T> uwb{};
@@ -130,8 +136,9 @@ struct ArmNodeCounters {
   std::uint32_t range_gaps[2] = {0, 0};    ///< anchors without a range in a finished round
   std::uint32_t uwb_fixes[2] = {0, 0};     ///< rounds that gave a UWB measurement
   std::uint32_t radio_faults[2] = {0, 0};  ///< GPIO faults while waiting for the DW1000
-  std::uint32_t link_faults = 0;           ///< records the link refused
-  std::uint32_t filter_faults = 0;         ///< filter steps that were skipped or kept their state
+  std::uint32_t samples_lost = 0;   ///< samples overwritten before they were read (ticks skip them)
+  std::uint32_t link_faults = 0;    ///< records the link refused
+  std::uint32_t filter_faults = 0;  ///< filter steps that were skipped or kept their state
 };
 
 enum class ArmTick : std::uint8_t {
@@ -206,6 +213,8 @@ class ArmNode {
   ArmNodeCounters counters_;
   NodeRecord record_;
   std::uint32_t tick_ = 0;
+  std::uint64_t t_prev_tick_ = 0;
+  bool have_prev_tick_ = false;
 };
 
 extern template class ArmNode<double>;

@@ -1,0 +1,125 @@
+// The bundled node traces (host-sim/data/motionN): what the code generates today, replayed
+// deterministically, and the summary `make run` prints guarded against unnoticed numerical change
+// (tests/data/run_summary.golden.json, regenerated with
+//   host-sim run-bundle host-sim/data --out OUT --init-from-reference --no-plots
+// and copied from OUT/summary.json when a change is intended).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "arm_node_fixture.hpp"
+#include "armnode/node_runner.hpp"
+#include "armnode/summary.hpp"
+#include "io/json.hpp"
+#include "io/text_file.hpp"
+
+namespace app = bracelet::app;
+namespace hs = bracelet::hostsim;
+
+namespace {
+
+const std::string kData = std::string(BRACELET_SOURCE_DIR) + "/host-sim/data";
+
+struct Bundle {
+  hs::Recording meta;
+  hs::trace::Trace trace;
+};
+
+const Bundle& bundle(int motion) {
+  static Bundle b[3];
+  static bool loaded[3] = {false, false, false};
+  Bundle& x = b[motion - 1];
+  if (!loaded[motion - 1]) {
+    const std::string d = kData + "/motion" + std::to_string(motion);
+    std::string error;
+    EXPECT_TRUE(hs::read_recording_meta(d, x.meta, error)) << error;
+    EXPECT_TRUE(hs::trace::load_trace(d + "/node.trace.xz", x.trace, error)) << error;
+    loaded[motion - 1] = true;
+  }
+  return x;
+}
+
+std::vector<hs::armnode::RmseRow> summary_rows(int motion, bool twice = false) {
+  std::vector<hs::armnode::RmseRow> rows;
+  const Bundle& b = bundle(motion);
+  for (int i = 0; i < app::kArmMethodCount; ++i) {
+    const auto m = static_cast<app::ArmMethod>(i);
+    hs::armnode::NodeRunOptions opt;
+    opt.method = m;
+    opt.init_from_reference = true;
+    hs::armnode::NodeRunOutput out;
+    std::string error;
+    EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
+        << error;
+    EXPECT_EQ(out.records.size(), 6301u);
+    EXPECT_TRUE(hs::armnode::rmse_rows(b.meta, out, motion, app::to_string(m), rows, error))
+        << error;
+    if (twice) {
+      hs::armnode::NodeRunOutput again;
+      EXPECT_TRUE(
+          hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, again, error));
+      EXPECT_EQ(again.records.size(), out.records.size());
+      std::size_t differ = 0;
+      for (std::size_t k = 0; k < out.records.size() && k < again.records.size(); ++k)
+        if (!hs::testing::same_record(again.records[k], out.records[k])) ++differ;
+      EXPECT_EQ(differ, 0u) << app::to_string(m);
+    }
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(BundledTraces, AreWhatTheCodeGeneratesToday) {
+  // The first 3 s of motion 1, simulated and run live now, give the bundled trace's first records:
+  // a change in the simulator, the device models, the drivers or the loop's HAL use shows here
+  // (regenerate with `host-sim bundle-motions --out host-sim/data`).
+  const hs::Recording rec = hs::testing::cut_recording(1, 3.0);
+  hs::trace::Trace now;
+  hs::armnode::NodeRunOutput out;
+  std::string error;
+  hs::armnode::NodeRunOptions opt;
+  ASSERT_TRUE(hs::armnode::run_node_live(rec, opt, &now, out, error)) << error;
+  const hs::trace::Trace& bundled = bundle(1).trace;
+  ASSERT_GT(now.records.size(), 100u);
+  ASSERT_GT(bundled.records.size(), now.records.size());
+  // The cut recording ends: its last tick's calls differ from the full run's.
+  const std::size_t n = now.records.size() - 50;
+  for (std::size_t i = 0; i < n; ++i)
+    ASSERT_EQ(hs::trace::format_record(now.records[i]),
+              hs::trace::format_record(bundled.records[i]))
+        << "record " << i;
+}
+
+TEST(BundledTraces, ReplayIsDeterministic) {
+  summary_rows(1, /*twice=*/true);
+}
+
+TEST(BundledTraces, SummaryMatchesTheGoldenFile) {
+  std::string text, error;
+  ASSERT_TRUE(hs::read_text_file(
+      std::string(BRACELET_SOURCE_DIR) + "/tests/data/run_summary.golden.json", text, error))
+      << error;
+  hs::Json golden;
+  ASSERT_TRUE(hs::Json::parse(text, "run_summary.golden.json", golden, error)) << error;
+  ASSERT_TRUE(golden.is_array());
+  std::vector<hs::armnode::RmseRow> rows;
+  for (int m = 1; m <= 3; ++m) {
+    const auto r = summary_rows(m);
+    rows.insert(rows.end(), r.begin(), r.end());
+  }
+  ASSERT_EQ(golden.items().size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const hs::Json& g = golden.items()[i];
+    EXPECT_EQ(static_cast<int>(g.find("motion")->as_number()), rows[i].motion) << i;
+    EXPECT_EQ(g.find("unit")->as_string(), rows[i].unit) << i;
+    EXPECT_EQ(g.find("method")->as_string(), rows[i].method) << i;
+    EXPECT_EQ(g.find("axis")->as_string(), std::string(1, rows[i].axis)) << i;
+    // The golden values are rounded to 1e-4 cm; 1e-3 cm (10 um) leaves room for a compiler's
+    // different rounding, nothing more.
+    EXPECT_NEAR(g.find("rmse_cm")->as_number(), rows[i].rmse_cm, 1e-3)
+        << rows[i].motion << " " << rows[i].unit << " " << rows[i].method << " " << rows[i].axis;
+  }
+}
