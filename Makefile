@@ -3,7 +3,7 @@
 #
 #   make run      the main job: host-sim on the bundled/real data, prints the results
 #   make test     build + unit/integration tests, then the same suite under ASan + UBSan
-#   make bench    Google Benchmark programs (ns per kernel update)
+#   make bench    Google Benchmark programs (ns per kernel update; the node loop per simulated s)
 #   make cross    the kernels (and firmware libraries) built for aarch64-linux-gnu and arm-none-eabi
 #   make targets  every target built and checked under QEMU (aarch64 host-sim, MCU images); footprint
 #   make footprint  flash, RAM, stack depth and heap check of the MCU images (after make targets)
@@ -50,6 +50,7 @@ test: test-fast test-san
 
 bench: build
 	@$(BUILD)/bin/bench-kernels --benchmark_min_time=0.2
+	@$(BUILD)/bin/bench-node --benchmark_min_time=0.5
 
 cross: setup-targets
 	@cmake -S . -B $(BUILD)-aarch64 -DCMAKE_TOOLCHAIN_FILE=toolchain/aarch64-linux-gnu.cmake \

@@ -72,24 +72,34 @@ void print_paper_tables(const std::vector<RmseRow>& rows) {
     for (int m : motions) seen = seen || m == r.motion;
     if (!seen) motions.push_back(r.motion);
   }
-  for (const char* unit : {"forearm", "upper_arm"}) {
-    std::printf("\n%s unit: position RMSE [cm] per axis (replay of the bundled node traces)\n",
-                unit);
-    std::printf("%-19s", "method");
-    for (int m : motions) std::printf(" | motion %d: %5s %5s %5s", m, "x", "y", "z");
+  auto print_table = [&](const char* title, const char* unit, std::vector<std::string> want) {
+    std::vector<std::string> cols;
+    for (const auto& w : want)
+      for (const auto& m : methods)
+        if (m == w) cols.push_back(w);
+    if (cols.empty()) return;
+    std::printf("\n%s, %s unit: position RMSE [cm]\n%-8s", title, unit, "motion");
+    for (const auto& c : cols) std::printf(" | %-20s", c.c_str());
+    std::printf("\n%-8s", "");
+    for (std::size_t i = 0; i < cols.size(); ++i) std::printf(" | %6s %6s %6s", "x", "y", "z");
     std::printf("\n");
-    for (const auto& me : methods) {
-      std::printf("%-19s", me.c_str());
-      for (int m : motions) {
-        const auto it = cell.find(key(m, unit, me));
+    for (int m : motions) {
+      std::printf("%-8d", m);
+      for (const auto& c : cols) {
+        const auto it = cell.find(key(m, unit, c));
         if (it == cell.end()) {
-          std::printf(" | %28s", "-");
-          continue;
+          std::printf(" | %20s", "-");
+        } else {
+          std::printf(" | %6.2f %6.2f %6.2f", it->second[0], it->second[1], it->second[2]);
         }
-        std::printf(" |           %5.2f %5.2f %5.2f", it->second[0], it->second[1], it->second[2]);
       }
       std::printf("\n");
     }
+  };
+  for (const char* unit : {"forearm", "upper_arm"}) {
+    print_table("Table 1 (IMU only)", unit, {"imu_euler", "imu_rk4"});
+    print_table("Table 3 (IMU, UWB, IMU/UWB; corrected and best beside)", unit,
+                {"imu_rk4", "uwb", "imu_uwb", "imu_uwb_corrected", "best"});
     // The paper's claim: IMU/UWB below IMU-only on every axis.
     for (const char* fused : {"imu_uwb", "imu_uwb_corrected", "best"}) {
       bool have = false, holds = true;

@@ -2,9 +2,10 @@
 # The main job (`make run`): host-sim on the data this machine has, results printed and written to
 # BUILD/run/. Usage: run.sh BUILD_DIR SHARED_DATA_DIR
 #
-# Today this is the kernel-level evaluation of each part (orientation on BROAD, UWB on rcv_uwb, the
-# arm methods and the tightly coupled `best` on simulated motions 1-3). Replaying bundled node traces
-# through the full node loop (issue 5) replaces the arm part when that loop lands.
+# 1. orientation on BROAD, 2. UWB on rcv_uwb (both kernel-level, on the real data in SHARED), 3. the
+# paper's experiment: the bundled node traces of motions 1-3 (host-sim/data) replayed through the
+# full node loop (firmware/app ArmNode) with every method -> BUILD/run/summary.json, CSVs and SVG
+# plots, 4. the tightly coupled `best` on held-out simulated seeds (kernel-level).
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared/data}
@@ -35,19 +36,10 @@ else
 fi
 
 echo
-echo "== 3. Arm, simulated paper experiment (profile paper, seed 1), forearm | upper arm RMSE [cm] =="
-printf '%-8s %-18s %24s   %24s\n' motion method "forearm x y z" "upper_arm x y z"
-for m in 1 2 3; do
-  dir="$out/sim/motion$m"
-  "$hs" simulate --motion "$m" --profile paper --seed 1 --out "$dir" >/dev/null 2>&1
-  for method in imu_euler imu_rk4 uwb imu_uwb imu_uwb_corrected; do
-    "$hs" eval-arm "$dir" --method "$method" --init-from-reference 2>/dev/null |
-      awk -v m="$m" -v me="$method" '
-        $1 == "forearm"   { f = sprintf("%7.2f %7.2f %7.2f", $2, $3, $4) }
-        $1 == "upper_arm" { u = sprintf("%7.2f %7.2f %7.2f", $2, $3, $4) }
-        END { printf "%-8s %-18s %24s   %24s\n", m, me, f, u }'
-  done
-done
+echo "== 3. The paper's experiment: bundled node traces of motions 1-3 through the node loop =="
+echo "   (two units, virtual MPU-9250 + DW1000 traffic replayed; initial pose from the reference as"
+echo "   the paper takes it from motion capture; Tables 1 and 3 of the paper have this shape)"
+"$hs" run-bundle host-sim/data --out "$out" --init-from-reference 2>/dev/null
 
 echo
 echo "== 4. Arm fusion beyond the paper: best vs imu_rk4 vs uwb (held-out seeds 11-13) [cm] =="
