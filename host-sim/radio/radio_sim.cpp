@@ -104,6 +104,7 @@ void RadioSim::record(std::size_t node, trace::Recorder& rec) {
 
 bool RadioSim::init(std::string& error) {
   for (Node& n : nodes_) {
+    if (n.is_tag && params_.tag_firmware_external) continue;  // the external driver inits it
     const dw1000::Error e = n.driver->init();
     if (e != dw1000::Error::kOk) {
       error = n.chip->name() + ": " + dw1000::to_string(e) + ": " + n.driver->error_detail();
@@ -143,6 +144,7 @@ void RadioSim::schedule(VirtualDw1000& dev, double t_s, int kind, std::uint64_t 
 void RadioSim::irq_changed(VirtualDw1000& dev) {
   const std::size_t i = node_of(dev);
   Node& n = nodes_[i];
+  if (n.is_tag && params_.tag_firmware_external) return;  // the external firmware reads the line
   if (n.wake_pending || !n.chip->irq()) return;
   n.wake_pending = true;
   Ev ev{};
@@ -246,7 +248,7 @@ void RadioSim::wake(std::size_t node) {
   Node& n = nodes_[node];
   n.wake_pending = false;
   if (!params_.run_firmware) return;
-  if (n.tag) n.tag->step();
+  if (n.tag && !params_.tag_firmware_external) n.tag->step();
   if (n.anchor) n.anchor->step();
   if (n.chip->irq()) irq_changed(*n.chip);  // events left: run again
 }
@@ -265,7 +267,7 @@ void RadioSim::dispatch(const Ev& ev) {
       wake(ev.node);
       break;
     case EvType::kTagLoop:
-      if (tag_loop_running_ && ev.gen == tag_loop_gen_) {
+      if (tag_loop_running_ && ev.gen == tag_loop_gen_ && !params_.tag_firmware_external) {
         nodes_[tag_node_].tag->step();
         Ev next{};
         next.t = now_ + params_.tag_loop_period_s;
@@ -289,7 +291,27 @@ void RadioSim::run_until(double t_s) {
   now_ = std::max(now_, t_s);
 }
 
+bool RadioSim::run_until_irq(std::size_t node, double t_max_s) {
+  const VirtualDw1000& chip = *nodes_.at(node).chip;
+  if (chip.irq()) return true;
+  while (!queue_.empty() && queue_.top().t <= t_max_s) {
+    const Ev ev = queue_.top();
+    queue_.pop();
+    now_ = std::max(now_, ev.t);
+    dispatching_ = true;
+    dispatch(ev);
+    dispatching_ = false;
+    if (chip.irq()) return true;
+  }
+  now_ = std::max(now_, t_max_s);
+  return false;
+}
+
 bool RadioSim::run_round(dw1000::RangingRound& out, double timeout_s) {
+  if (params_.tag_firmware_external) {
+    throw std::logic_error("radio sim: run_round() with tag_firmware_external (the tag's role "
+                           "runs outside the simulator)");
+  }
   dw1000::TwrTag& t = tag();
   dispatching_ = true;
   const bool started = t.start_round();

@@ -56,6 +56,13 @@ struct MediumParams {
   /// false: the roles are not stepped on IRQ (driver-level tests drive the Dw1000 objects
   /// directly).
   bool run_firmware = true;
+  /// true: the tag's firmware (its Dw1000 driver and TwrTag) runs outside the simulator, e.g. the
+  /// node loop on a bench (host-sim/node/arm_bench.hpp) talking to chip(tag) through its own SPI
+  /// and reading its IRQ level. Then init() leaves the tag chip alone (the external driver
+  /// initialises it), the tag's IRQ schedules no wake, wake() and the loop ticks never step the
+  /// internal tag role, and run_round() must not be used (it throws std::logic_error). The anchors'
+  /// roles still run inside the simulator.
+  bool tag_firmware_external = false;
 };
 
 struct NodeSpec {
@@ -82,6 +89,10 @@ class RadioSim : public Air {
 
   /// Processes every event up to true time t [s].
   void run_until(double t_s);
+  /// Like run_until(t_max_s), but stops as soon as chip(node)'s IRQ line is high (checked before
+  /// the first event and after each one): returns true with now() = the time of the event that
+  /// raised it (unchanged if it was high already). false: the line stayed low, now() = t_max_s.
+  bool run_until_irq(std::size_t node, double t_max_s);
   /// Starts a tag round now and runs until it is complete (or timeout_s passes: false).
   bool run_round(dw1000::RangingRound& out, double timeout_s = 0.1);
 
