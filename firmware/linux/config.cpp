@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+#include "bracelet/app/arm_node.hpp"
+
 namespace bracelet::linux_node {
 
 namespace {
@@ -58,10 +60,11 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
         return false;
       }
       section = trim(ln.substr(1, ln.size() - 2));
-      static const std::set<std::string> kSections = {"imu",     "gpio", "uwb",
-                                                      "anchors", "arm",  "output"};
+      static const std::set<std::string> kSections = {
+          "imu", "gpio", "uwb", "anchors", "arm", "output", "node", "upper_arm", "forearm"};
       if (!kSections.count(section)) {
-        error = at("") + "unknown section [" + section + "] (imu, gpio, uwb, anchors, arm, output)";
+        error = at("") + "unknown section [" + section +
+                "] (imu, gpio, uwb, anchors, arm, output, node, upper_arm, forearm)";
         return false;
       }
       continue;
@@ -101,7 +104,86 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       dst = d;
       return true;
     };
-    if (key == "imu.bus") {
+    auto need_vec3 = [&](double(&dst)[3], double lo, double hi, const char* what) {
+      std::istringstream xyz(v);
+      std::string p[4];
+      xyz >> p[0] >> p[1] >> p[2] >> p[3];
+      double t[3];
+      for (int i = 0; i < 3; ++i) {
+        if (!to_double(p[i], t[i]) || t[i] < lo || t[i] > hi || !p[3].empty()) {
+          error = at(key) + "'" + v + "' is not three coordinates x y z " + what;
+          return false;
+        }
+      }
+      for (int i = 0; i < 3; ++i) dst[i] = t[i];
+      return true;
+    };
+    const int unit_ix = section == "upper_arm" ? 0 : section == "forearm" ? 1 : -1;
+    if (key == "node.loop") {
+      if (v == "imu")
+        c.loop = NodeLoop::kImu;
+      else if (v == "arm")
+        c.loop = NodeLoop::kArm;
+      else {
+        error = at(key) + "'" + v + "' is not imu or arm";
+        return false;
+      }
+    } else if (key == "node.units") {
+      if (v != "1" && v != "2") {
+        error = at(key) + "'" + v + "' is not 1 or 2";
+        return false;
+      }
+      c.units = v == "1" ? 1 : 2;
+    } else if (key == "node.method") {
+      app::ArmMethod m{};
+      if (!app::parse_arm_method(v.c_str(), m)) {
+        error = at(key) + "'" + v +
+                "' is not imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_corrected or best";
+        return false;
+      }
+      c.method = v;
+    } else if (unit_ix >= 0) {
+      UnitConfig& uc = c.unit[unit_ix];
+      if (k == "mpu_spi_device") {
+        uc.mpu_spi_device = v;
+      } else if (k == "dw_spi_device") {
+        uc.dw_spi_device = v;
+      } else if (k == "mpu_spi_mode") {
+        if (!need_uint(3, "an SPI mode 0..3")) return false;
+        uc.mpu_spi_mode = static_cast<std::uint8_t>(u);
+      } else if (k == "mpu_int" || k == "dw_irq" || k == "dw_reset") {
+        if (!need_uint(1023, "a GPIO line offset 0..1023")) return false;
+        const unsigned off = static_cast<unsigned>(u);
+        if (k == "mpu_int") uc.mpu_int_offset = off;
+        if (k == "dw_irq") uc.dw_irq_offset = off;
+        if (k == "dw_reset") uc.has_dw_reset = true, uc.dw_reset_offset = off;
+      } else if (k == "tag_address") {
+        if (!need_uint(0xFFFE, "a 16-bit short address 0x0000-0xfffe")) return false;
+        uc.tag_address = static_cast<std::uint16_t>(u);
+      } else {
+        error = at(key) + "unknown key";
+        return false;
+      }
+    } else if (key == "arm.shoulder_nominal_m") {
+      if (!need_vec3(c.shoulder_nominal_m, -1e3, 1e3, "[m]")) return false;
+    } else if (key == "arm.upper_arm.offset_m") {
+      if (!need_vec3(c.ua_offset_m, -1.0, 1.0, "[m], each within +-1 m")) return false;
+    } else if (key == "arm.upper_arm.tag_offset_m") {
+      if (!need_vec3(c.ua_tag_offset_m, -1.0, 1.0, "[m], each within +-1 m")) return false;
+    } else if (key == "arm.forearm.offset_m") {
+      if (!need_vec3(c.fa_offset_m, -1.0, 1.0, "[m], each within +-1 m")) return false;
+    } else if (key == "arm.forearm.tag_offset_m") {
+      if (!need_vec3(c.fa_tag_offset_m, -1.0, 1.0, "[m], each within +-1 m")) return false;
+    } else if (key == "output.format") {
+      if (v == "csv")
+        c.output_format = OutputFormat::kCsv;
+      else if (v == "binary")
+        c.output_format = OutputFormat::kBinary;
+      else {
+        error = at(key) + "'" + v + "' is not csv or binary";
+        return false;
+      }
+    } else if (key == "imu.bus") {
       if (v == "spi")
         c.imu_bus = ImuBus::kSpi;
       else if (v == "i2c")
@@ -189,6 +271,47 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
     error = source + ": missing key " + key + " (" + why + ")";
     return false;
   };
+  if (c.loop == NodeLoop::kArm) {
+    for (int i = 0; i < 2; ++i) {
+      const char* sec = i == 0 ? "upper_arm" : "forearm";
+      UnitConfig& uc = c.unit[i];
+      if (i >= c.units) {
+        for (const auto& key : seen) {
+          if (key.rfind(std::string(sec) + ".", 0) == 0) {
+            error = source + ": [" + sec + "] " + key + " given with node.units = 1";
+            return false;
+          }
+        }
+        continue;
+      }
+      for (const char* k : {"mpu_spi_device", "mpu_int", "dw_spi_device", "dw_irq"}) {
+        if (!seen.count(std::string(sec) + "." + k)) {
+          return missing(std::string(sec) + "." + k, "needed by unit of node.loop = arm");
+        }
+      }
+      if (!seen.count(std::string(sec) + ".tag_address")) {
+        uc.tag_address = i == 0 ? 0x0B01 : 0x0B02;
+      }
+    }
+    if (c.gpio_chip.empty()) return missing("gpio.chip", "the gpiochip of the units' lines");
+    if (c.anchors.size() != 4) {
+      error = source + ": anchors: " + std::to_string(c.anchors.size()) +
+              " given, node.loop = arm ranges to exactly 4";
+      return false;
+    }
+    if (c.units == 1 && c.method == "best") {
+      error = source + ": node.method: best needs node.units = 2";
+      return false;
+    }
+    out = c;
+    return true;
+  }
+  for (const auto& key : seen) {
+    if (key.rfind("upper_arm.", 0) == 0 || key.rfind("forearm.", 0) == 0) {
+      error = source + ": " + key + ": unit sections need node.loop = arm";
+      return false;
+    }
+  }
   if (!seen.count("imu.bus")) return missing("imu.bus", "spi or i2c");
   if (c.imu_bus == ImuBus::kSpi && c.imu_spi_device.empty()) {
     return missing("imu.spi_device", "needed with imu.bus = spi");

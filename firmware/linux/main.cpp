@@ -1,5 +1,10 @@
-// bracelet: the node on a Linux single-board computer. The MPU-9250 on spidev or i2c-dev, its INT
-// line through libgpiod, the loop of firmware/app; see bracelet/linux/config.hpp for the file.
+// bracelet: the node on a Linux single-board computer, the loops of firmware/app; see
+// bracelet/linux/config.hpp for the file. node.loop = imu: the MPU-9250 on spidev or i2c-dev, its
+// INT line through libgpiod (ImuNode). node.loop = arm: one or two units, each an MPU-9250 and a
+// DW1000 tag on spidev, their INT/IRQ lines through libgpiod (ArmNode). The arm loop's HAL wiring
+// is host-sim's ArmBench's (the recorded trace replays there): SPI chip selects 0/1 the MPU-9250
+// of the upper arm/forearm, 2/3 their DW1000; GPIO lines 0/1 the MPU-9250 INT, 2/3 the DW1000 IRQ,
+// 4/5 the DW1000 RSTn.
 //
 //   bracelet --config FILE [--record TRACE] [--max-ticks N]
 //
@@ -13,6 +18,8 @@
 #include <memory>
 #include <string>
 
+#include "bracelet/dw1000/dw1000.hpp"
+#include "bracelet/dw1000/twr.hpp"
 #include "bracelet/hal/linux/linux_hal.hpp"
 #include "bracelet/linux/config.hpp"
 #include "bracelet/linux/node_runner.hpp"
@@ -39,6 +46,137 @@ const char kUsage[] =
 constexpr std::uint32_t kImuIntLine = 0;
 constexpr std::uint32_t kUwbResetLine = 1;
 constexpr std::uint8_t kImuCs = 0;
+
+// The arm loop's wiring (index: unit).
+constexpr std::uint8_t kArmMpuCs[2] = {0, 1};
+constexpr std::uint8_t kArmDwCs[2] = {2, 3};
+constexpr std::uint32_t kArmMpuInt[2] = {0, 1};
+constexpr std::uint32_t kArmDwIrq[2] = {2, 3};
+constexpr std::uint32_t kArmDwReset[2] = {4, 5};
+constexpr std::uint16_t kAnchorsMax = 4;
+
+void install_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns, the loop sees the flag
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+/// node.loop = arm. Exit code as main's.
+int run_arm(const linux_node::NodeConfig& cfg, const std::string& config_path,
+            const std::string& record_path, std::uint64_t max_ticks) {
+  std::string err;
+  app::ArmNodeParams<double> prm;
+  if (!linux_node::arm_node_params(cfg, prm, err)) {
+    std::fprintf(stderr, "bracelet: %s (configuration %s)\n", err.c_str(), config_path.c_str());
+    return 2;
+  }
+  lx::SpidevSpi spi;
+  lx::GpiodGpio gpio;
+  lx::LinuxClock clock;
+  if (!gpio.open_chip(cfg.gpio_chip, err)) {
+    std::fprintf(stderr, "bracelet: gpio.chip: %s (configuration %s)\n", err.c_str(),
+                 config_path.c_str());
+    return 1;
+  }
+  for (int u = 0; u < cfg.units; ++u) {
+    const linux_node::UnitConfig& uc = cfg.unit[u];
+    const std::string sec = u == 0 ? "upper_arm" : "forearm";
+    const char* key = "";
+    bool ok = true;
+    if (ok && !(ok = spi.open(kArmMpuCs[u], uc.mpu_spi_device, uc.mpu_spi_mode, err)))
+      key = "mpu_spi_device";
+    if (ok && !(ok = spi.open(kArmDwCs[u], uc.dw_spi_device, 0, err))) key = "dw_spi_device";
+    if (ok &&
+        !(ok = gpio.add_edge_input(kArmMpuInt[u], uc.mpu_int_offset, hal::Edge::kRising, err)))
+      key = "mpu_int";
+    if (ok && !(ok = gpio.add_edge_input(kArmDwIrq[u], uc.dw_irq_offset, hal::Edge::kRising, err)))
+      key = "dw_irq";
+    if (ok && uc.has_dw_reset &&
+        !(ok = gpio.add_output(kArmDwReset[u], uc.dw_reset_offset, true, err)))
+      key = "dw_reset";
+    if (!ok) {
+      std::fprintf(stderr, "bracelet: %s.%s: %s (configuration %s)\n", sec.c_str(), key,
+                   err.c_str(), config_path.c_str());
+      return 1;
+    }
+  }
+
+  linux_node::TraceRecorder rec(clock);
+  linux_node::RecordingSpi rspi(spi, rec);
+  linux_node::RecordingGpio rgpio(gpio, rec);
+  linux_node::RecordingClock rclock(clock, rec);
+  const bool recording = !record_path.empty();
+  if (recording) {
+    // host-sim's arm node replay reads this line (wiring, and the time mapping: t_s = t_us 1e-6).
+    const std::string dev = std::string("arm-bench units=") + std::to_string(cfg.units) +
+                            " mpu_cs=0,1 mpu_int_line=0,1 dw_cs=2,3 dw_irq_line=2,3 start_us=0 "
+                            "t0_s=0";
+    if (!rec.open(record_path, "bracelet (Linux) " + config_path, {dev}, err)) {
+      std::fprintf(stderr, "bracelet: %s\n", err.c_str());
+      return 1;
+    }
+  }
+  hal::Spi& use_spi = recording ? static_cast<hal::Spi&>(rspi) : spi;
+  hal::Gpio& use_gpio = recording ? static_cast<hal::Gpio&>(rgpio) : gpio;
+  hal::Clock& use_clock = recording ? static_cast<hal::Clock&>(rclock) : clock;
+
+  dw1000::TagParams tp;
+  tp.n_anchors = kAnchorsMax;
+  for (int a = 0; a < kAnchorsMax; ++a) tp.anchors[a] = cfg.anchors[static_cast<std::size_t>(a)].id;
+  std::unique_ptr<mpu::Mpu9250> imu[2];
+  std::unique_ptr<dw1000::Dw1000> dw[2];
+  std::unique_ptr<dw1000::TwrTag> tag[2];
+  app::UnitHardware hw[2];
+  for (int u = 0; u < cfg.units; ++u) {
+    dw1000::Config dc;
+    dc.spi_cs = kArmDwCs[u];
+    dc.irq_line = kArmDwIrq[u];
+    dc.short_address = cfg.unit[u].tag_address;
+    imu[u] = std::make_unique<mpu::Mpu9250>(use_spi, kArmMpuCs[u], use_clock);
+    dw[u] = std::make_unique<dw1000::Dw1000>(use_spi, use_gpio, use_clock, dc);
+    tag[u] = std::make_unique<dw1000::TwrTag>(*dw[u], use_clock, tp);
+    hw[u] = {imu[u].get(), kArmMpuInt[u], dw[u].get(), tag[u].get(), kArmDwIrq[u]};
+  }
+
+  const bool binary = cfg.output_format == linux_node::OutputFormat::kBinary;
+  std::FILE* out = stdout;
+  if (cfg.output_path != "-") {
+    out = std::fopen(cfg.output_path.c_str(), binary ? "wb" : "w");
+    if (!out) {
+      std::fprintf(stderr, "bracelet: %s: cannot create (output.path in %s): %s\n",
+                   cfg.output_path.c_str(), config_path.c_str(), std::strerror(errno));
+      return 1;
+    }
+  }
+  install_signals();
+  linux_node::RunOptions opt;
+  opt.out = out;
+  opt.stop = &g_stop;
+  opt.max_ticks = max_ticks;
+  linux_node::ArmRunSummary sum;
+  const bool ok = linux_node::run_arm_node(hw, cfg.units, use_gpio, use_clock, prm,
+                                           cfg.output_format, opt, sum, err);
+  if (out != stdout) std::fclose(out);
+  if (recording && sum.stopped_by_request) {
+    rec.end_of_source(kArmMpuInt[0], app::ImuUnitParams{}.data_ready_timeout_us);
+  }
+  std::string close_err;
+  const bool trace_ok = rec.close(close_err);
+  const app::ArmNodeCounters& c = sum.counters;
+  std::fprintf(stderr,
+               "bracelet: %s; %s, %d units; ticks %u (%u without a sample of every unit), "
+               "UWB rounds %u/%u, fixes %u/%u, filter faults %u%s%s\n",
+               sum.stopped_by_request ? "stopped by signal" : "loop ended", cfg.method.c_str(),
+               cfg.units, c.ticks, c.ticks_without_sample, c.rounds_done[0], c.rounds_done[1],
+               c.uwb_fixes[0], c.uwb_fixes[1], c.filter_faults, recording ? "; trace " : "",
+               recording ? record_path.c_str() : "");
+  if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
+  if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
+  return ok && trace_ok ? 0 : 1;
+}
 
 }  // namespace
 
@@ -79,6 +217,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bracelet: %s\n", err.c_str());
     return 2;
   }
+  if (cfg.loop == linux_node::NodeLoop::kArm)
+    return run_arm(cfg, config_path, record_path, max_ticks);
 
   lx::SpidevSpi spi;
   lx::I2cDev i2c;
@@ -135,12 +275,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns, the loop sees the flag
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  install_signals();
 
   linux_node::RunOptions opt;
   opt.out = out;

@@ -1,5 +1,7 @@
 #include "bracelet/linux/node_runner.hpp"
 
+#include <memory>
+
 namespace bracelet::linux_node {
 
 namespace mpu = drivers::mpu9250;
@@ -46,6 +48,125 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
   summary.counters = node.counters();
   if (opt.out && (std::fflush(opt.out) != 0 || std::ferror(opt.out))) {
     error = "writing the output records failed";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+/// The loop's link: every record to the output file, binary or as a csv line.
+class FileLink : public hal::Link {
+ public:
+  FileLink(std::FILE* f, OutputFormat format) : f_(f), format_(format) {}
+  hal::Status write(const std::uint8_t* data, std::size_t len) override {
+    if (f_ == nullptr) return hal::Status::kOk;
+    if (format_ == OutputFormat::kBinary) {
+      return std::fwrite(data, 1, len, f_) == len ? hal::Status::kOk : hal::Status::kBusError;
+    }
+    app::NodeRecord r;
+    if (app::decode_node_record(data, len, r) != app::RecordError::kOk) {
+      return hal::Status::kInvalidArg;
+    }
+    format_arm_csv(r, line_);
+    return std::fputs(line_.c_str(), f_) >= 0 ? hal::Status::kOk : hal::Status::kBusError;
+  }
+
+ private:
+  std::FILE* f_;
+  OutputFormat format_;
+  std::string line_;
+};
+
+kernels::Vec3<double> v3(const double (&v)[3]) {
+  return kernels::Vec3<double>(v[0], v[1], v[2]);
+}
+
+}  // namespace
+
+bool arm_node_params(const NodeConfig& cfg, app::ArmNodeParams<double>& p, std::string& error) {
+  p = app::ArmNodeParams<double>{};
+  if (!app::parse_arm_method(cfg.method.c_str(), p.method)) {
+    error = "node.method: '" + cfg.method + "' is not a method";
+    return false;
+  }
+  if (cfg.anchors.size() != static_cast<std::size_t>(app::kNodeAnchors)) {
+    error = "anchors: the arm loop ranges to exactly 4";
+    return false;
+  }
+  p.arm.shoulder_nav_m = v3(cfg.shoulder_nominal_m);
+  p.arm.upper_arm_length_m = cfg.upper_arm_length_m;
+  p.arm.forearm_length_m = cfg.forearm_length_m;
+  p.arm.upper_arm.offset_m = v3(cfg.ua_offset_m);
+  p.arm.upper_arm.tag_offset_m = v3(cfg.ua_tag_offset_m);
+  p.arm.forearm.offset_m = v3(cfg.fa_offset_m);
+  p.arm.forearm.tag_offset_m = v3(cfg.fa_tag_offset_m);
+  for (int a = 0; a < app::kNodeAnchors; ++a)
+    p.anchors_nav_m[a] = v3(cfg.anchors[static_cast<std::size_t>(a)].p_nav_m);
+  return true;
+}
+
+const char* arm_csv_header() {
+  return "tick,t_us,flags,ua_qw,ua_qx,ua_qy,ua_qz,ua_x_m,ua_y_m,ua_z_m,ua_var_x,ua_var_y,ua_var_z,"
+         "ua_flags,fa_qw,fa_qx,fa_qy,fa_qz,fa_x_m,fa_y_m,fa_z_m,fa_var_x,fa_var_y,fa_var_z,"
+         "fa_flags\n";
+}
+
+void format_arm_csv(const app::NodeRecord& r, std::string& line) {
+  char b[128];
+  std::snprintf(b, sizeof b, "%u,%llu,%u", static_cast<unsigned>(r.tick),
+                static_cast<unsigned long long>(r.t_us), static_cast<unsigned>(r.flags));
+  line = b;
+  for (const app::UnitRecord& u : r.unit) {
+    for (float q : u.q_nav_body) {
+      std::snprintf(b, sizeof b, ",%.7f", static_cast<double>(q));
+      line += b;
+    }
+    for (float x : u.p_nav_m) {
+      std::snprintf(b, sizeof b, ",%.5f", static_cast<double>(x));
+      line += b;
+    }
+    for (float x : u.p_var_m2) {
+      std::snprintf(b, sizeof b, ",%.4g", static_cast<double>(x));
+      line += b;
+    }
+    std::snprintf(b, sizeof b, ",%u", static_cast<unsigned>(u.flags));
+    line += b;
+  }
+  line += '\n';
+}
+
+bool run_arm_node(const app::UnitHardware* units, int n_units, hal::Gpio& gpio, hal::Clock& clock,
+                  const app::ArmNodeParams<double>& params, OutputFormat format,
+                  const RunOptions& opt, ArmRunSummary& summary, std::string& error) {
+  summary = ArmRunSummary{};
+  FileLink link(opt.out, format);
+  // ArmNode holds the filters of every method: too large for a thread's stack.
+  auto node = std::make_unique<app::ArmNode<double>>(units, n_units, gpio, clock, &link, params);
+  summary.init_ok = node->init(summary.failed_unit, summary.failed_radio);
+  if (!summary.init_ok) {
+    const app::UnitHardware& hw = units[summary.failed_unit < 0 ? 0 : summary.failed_unit];
+    error = std::string(summary.failed_unit == 1 ? "forearm" : "upper-arm") + " unit: " +
+            (summary.failed_radio ? std::string("DW1000 init failed: ") + hw.radio->error_detail()
+                                  : std::string("MPU-9250 init failed"));
+    return false;
+  }
+  if (opt.after_init) opt.after_init();
+  if (opt.out && format == OutputFormat::kCsv) std::fputs(arm_csv_header(), opt.out);
+  for (;;) {
+    if (opt.stop && *opt.stop) {
+      summary.stopped_by_request = true;
+      break;
+    }
+    if (opt.max_ticks && summary.records >= opt.max_ticks) break;
+    if (node->tick() == app::ArmTick::kStopped) break;
+    ++summary.records;
+  }
+  summary.counters = node->counters();
+  if (summary.counters.link_faults ||
+      (opt.out && (std::fflush(opt.out) != 0 || std::ferror(opt.out)))) {
+    error = "writing the output records failed (" + std::to_string(summary.counters.link_faults) +
+            " records refused)";
     return false;
   }
   return true;

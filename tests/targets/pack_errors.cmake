@@ -17,4 +17,4 @@ expect_error(rx_len "${head}0 spi 0 1000000 6b80 00 ok\nend 1\n" "rx_len.trace:4
 expect_error(no_end "${head}0 clock-sleep 5\n" "no_end.trace: truncated \\(no 'end' line\\)")
 expect_error(back "${head}5 clock-sleep 5\n4 clock-sleep 5\nend 2\n" "back.trace:5: time goes backwards")
 expect_error(version "bracelet-trace 2\n---\nend 0\n" "version.trace:1: not a version 1 trace")
-expect_error(no_dev "bracelet-trace 1\n---\nend 0\n" "no 'device mpu9250' line")
+expect_error(no_dev "bracelet-trace 1\n---\nend 0\n" "no 'device mpu9250' or 'device arm-bench' line")

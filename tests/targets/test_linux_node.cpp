@@ -4,19 +4,27 @@
 // same orientations; a stop request ends the loop with the trace complete.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "armnode/node_runner.hpp"
+#include "bracelet/dw1000/dw1000.hpp"
+#include "bracelet/dw1000/twr.hpp"
 #include "bracelet/linux/config.hpp"
 #include "bracelet/linux/node_runner.hpp"
 #include "bracelet/linux/trace_recorder.hpp"
 #include "devices/mpu9250_bench.hpp"
 #include "imu_node/node_run.hpp"
+#include "sim/simulator.hpp"
+#include "trace/replay.hpp"
 #include "trace/trace.hpp"
 
 namespace {
@@ -106,7 +114,8 @@ TEST(LinuxConfig, ErrorsNameFileLineAndKey) {
             "node.conf:19: arm.upper_arm_length_m: '1.5' is not a length in (0, 1] m");
   EXPECT_EQ(error_of(with_line(4, "bus = i2c")), "node.conf:4: imu.bus: given twice");
   EXPECT_EQ(error_of(with_line(6, "[gpoi]")),
-            "node.conf:6: unknown section [gpoi] (imu, gpio, uwb, anchors, arm, output)");
+            "node.conf:6: unknown section [gpoi] (imu, gpio, uwb, anchors, arm, output, node, "
+            "upper_arm, forearm)");
   EXPECT_EQ(error_of(with_line(7, "chip")), "node.conf:7: 'chip' is not 'key = value'");
   EXPECT_EQ(error_of(with_line(7, "chip =")), "node.conf:7: gpio.chip: no value");
   EXPECT_EQ(error_of(with_line(3, "bus = i2c")),
@@ -233,6 +242,236 @@ TEST(LinuxRecord, UnwritablePathIsAnError) {
   std::string err;
   EXPECT_FALSE(rec.open("/nonexistent/dir/x.trace", "test", {}, err));
   EXPECT_NE(err.find("/nonexistent/dir/x.trace: cannot create the trace"), std::string::npos);
+}
+
+// --- the arm loop (node.loop = arm) ---------------------------------------------------------
+
+const char kArmGood[] =
+    "[node]\n"
+    "loop = arm\n"
+    "units = 2\n"
+    "method = best\n"
+    "[gpio]\n"
+    "chip = /dev/gpiochip0\n"
+    "[upper_arm]\n"
+    "mpu_spi_device = /dev/spidev0.0\n"
+    "mpu_int = 17\n"
+    "dw_spi_device = /dev/spidev1.0\n"
+    "dw_irq = 22\n"
+    "dw_reset = 27\n"
+    "[forearm]\n"
+    "mpu_spi_device = /dev/spidev0.1\n"
+    "mpu_spi_mode = 3\n"
+    "mpu_int = 18\n"
+    "dw_spi_device = /dev/spidev1.1\n"
+    "dw_irq = 23\n"
+    "tag_address = 0x0B07\n"
+    "[anchors]\n"
+    "0x0A01 = 0 0 0.5\n"
+    "0x0A02 = 3 3 0.5\n"
+    "0x0A03 = 3 0 2.5\n"
+    "0x0A04 = 0 3 2.5\n"
+    "[arm]\n"
+    "shoulder_nominal_m = 1.5 1.4 1.3\n"
+    "upper_arm_length_m = 0.31\n"
+    "forearm_length_m = 0.26\n"
+    "upper_arm.offset_m = 0.04 0 -0.24\n"
+    "upper_arm.tag_offset_m = 0 -0.03 0\n"
+    "forearm.offset_m = 0.03 0 -0.22\n"
+    "forearm.tag_offset_m = 0 -0.02 0.01\n"
+    "[output]\n"
+    "path = -\n"
+    "format = binary\n";
+
+TEST(LinuxArmConfig, ParsesEveryKey) {
+  NodeConfig c;
+  std::string err;
+  ASSERT_TRUE(linux_node::parse_config(kArmGood, "arm.conf", c, err)) << err;
+  EXPECT_EQ(c.loop, linux_node::NodeLoop::kArm);
+  EXPECT_EQ(c.units, 2);
+  EXPECT_EQ(c.method, "best");
+  EXPECT_EQ(c.unit[0].mpu_spi_device, "/dev/spidev0.0");
+  EXPECT_EQ(c.unit[0].mpu_int_offset, 17u);
+  EXPECT_EQ(c.unit[0].dw_spi_device, "/dev/spidev1.0");
+  EXPECT_EQ(c.unit[0].dw_irq_offset, 22u);
+  EXPECT_TRUE(c.unit[0].has_dw_reset);
+  EXPECT_EQ(c.unit[0].dw_reset_offset, 27u);
+  EXPECT_EQ(c.unit[0].tag_address, 0x0B01);  // the default
+  EXPECT_EQ(c.unit[1].mpu_spi_mode, 3);
+  EXPECT_EQ(c.unit[1].mpu_int_offset, 18u);
+  EXPECT_FALSE(c.unit[1].has_dw_reset);
+  EXPECT_EQ(c.unit[1].tag_address, 0x0B07);
+  ASSERT_EQ(c.anchors.size(), 4u);
+  EXPECT_EQ(c.anchors[2].id, 0x0A03);
+  EXPECT_EQ(c.anchors[2].p_nav_m[2], 2.5);
+  EXPECT_EQ(c.shoulder_nominal_m[1], 1.4);
+  EXPECT_EQ(c.forearm_length_m, 0.26);
+  EXPECT_EQ(c.fa_tag_offset_m[2], 0.01);
+  EXPECT_EQ(c.output_format, linux_node::OutputFormat::kBinary);
+  app::ArmNodeParams<double> p;
+  ASSERT_TRUE(linux_node::arm_node_params(c, p, err)) << err;
+  EXPECT_EQ(p.method, app::ArmMethod::kBest);
+  EXPECT_EQ(p.arm.shoulder_nav_m.z(), 1.3);
+  EXPECT_EQ(p.arm.upper_arm_length_m, 0.31);
+  EXPECT_EQ(p.arm.forearm.tag_offset_m.y(), -0.02);
+  EXPECT_EQ(p.anchors_nav_m[1].x(), 3.0);
+}
+
+TEST(LinuxArmConfig, ErrorsNameFileAndKey) {
+  auto fails = [](std::string text, const std::string& needle) {
+    NodeConfig c;
+    std::string err;
+    EXPECT_FALSE(linux_node::parse_config(text, "arm.conf", c, err)) << needle;
+    EXPECT_NE(err.find(needle), std::string::npos) << "'" << err << "' lacks '" << needle << "'";
+  };
+  auto edit = [](const std::string& from, const std::string& to) {
+    std::string t = kArmGood;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  fails(edit("method = best", "method = kalman"),
+        "arm.conf:4: node.method: 'kalman' is not imu_euler");
+  fails(edit("units = 2", "units = 3"), "arm.conf:3: node.units: '3' is not 1 or 2");
+  fails(edit("dw_irq = 23\n", ""), "arm.conf: missing key forearm.dw_irq");
+  fails(edit("mpu_int = 17", "mpu_int = 2000"), "upper_arm.mpu_int: '2000' is not a GPIO line");
+  fails(edit("0x0A04 = 0 3 2.5\n", ""),
+        "arm.conf: anchors: 3 given, node.loop = arm ranges to exactly 4");
+  fails(edit("forearm.offset_m = 0.03 0 -0.22", "forearm.offset_m = 0.03 0"),
+        "arm.forearm.offset_m: '0.03 0' is not three coordinates");
+  fails(edit("upper_arm.tag_offset_m = 0 -0.03 0", "upper_arm.tag_offset_m = 0 -3 0"),
+        "arm.upper_arm.tag_offset_m: '0 -3 0' is not three coordinates x y z [m], each within");
+  fails(edit("format = binary", "format = json"), "output.format: 'json' is not csv or binary");
+  fails(edit("tag_address = 0x0B07", "tag_addr = 0x0B07"),
+        "arm.conf:19: forearm.tag_addr: unknown key");
+  fails(edit("units = 2", "units = 1"), "[forearm] forearm.");
+  fails(edit("loop = arm", "loop = imu"), "unit sections need node.loop = arm");
+}
+
+/// The first `seconds` of a simulated trial (every stream cut at the same time).
+hostsim::Recording first_seconds(hostsim::Recording rec, double seconds) {
+  const double t_end = rec.imu_ua.front().t_s + seconds;
+  auto cut = [&](auto& rows) {
+    while (!rows.empty() && rows.back().t_s >= t_end) rows.pop_back();
+  };
+  cut(rec.imu_ua);
+  cut(rec.imu_fa);
+  cut(rec.uwb_ua);
+  cut(rec.uwb_fa);
+  cut(rec.reference);
+  return rec;
+}
+
+/// A configuration of the arm loop with the recording's anchors and arm.
+std::string arm_config_for(const hostsim::Recording& rec, const char* method, const char* fmt) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "[node]\nloop = arm\nmethod = " << method << "\n[gpio]\nchip = /dev/gpiochip0\n";
+  for (const char* u : {"upper_arm", "forearm"})
+    s << "[" << u << "]\nmpu_spi_device = a\nmpu_int = 1\ndw_spi_device = b\ndw_irq = 2\n";
+  s << "[anchors]\n";
+  for (std::size_t a = 0; a < rec.anchors.size(); ++a) {
+    const auto& p = rec.anchors[a].p_nav_m;
+    s << (0x0A01 + a) << " = " << p.x() << " " << p.y() << " " << p.z() << "\n";
+  }
+  const auto& m = rec.arm;
+  auto v = [&](const Eigen::Vector3d& x) {
+    std::ostringstream o;
+    o.precision(17);
+    o << x.x() << " " << x.y() << " " << x.z();
+    return o.str();
+  };
+  s << "[arm]\nshoulder_nominal_m = " << v(m.shoulder_nav_m)
+    << "\nupper_arm_length_m = " << m.upper_arm_length_m
+    << "\nforearm_length_m = " << m.forearm_length_m
+    << "\nupper_arm.offset_m = " << v(m.upper_arm.offset_m)
+    << "\nupper_arm.tag_offset_m = " << v(m.upper_arm.tag_offset_m)
+    << "\nforearm.offset_m = " << v(m.forearm.offset_m)
+    << "\nforearm.tag_offset_m = " << v(m.forearm.tag_offset_m) << "\n[output]\nformat = " << fmt
+    << "\n";
+  return s.str();
+}
+
+/// The program's arm loop (run_arm_node, configuration, wiring of main.cpp) on a replay of an
+/// ArmBench trace gives the records host-sim's node runner made live, byte for byte.
+TEST(LinuxArmNode, ReplayOfAnArmBenchTraceGivesTheLiveRecords) {
+  const hostsim::Recording rec =
+      first_seconds(hostsim::sim::simulate(hostsim::sim::paper_profile(), 1, 3), 2.6);
+  hostsim::armnode::NodeRunOptions ho;
+  ho.method = app::ArmMethod::kImuUwbCorrected;
+  hostsim::trace::Trace tr;
+  hostsim::armnode::NodeRunOutput live;
+  std::string err;
+  ASSERT_TRUE(hostsim::armnode::run_node_live(rec, ho, &tr, live, err)) << err;
+  ASSERT_GT(live.records.size(), 250u);
+
+  for (const char* fmt : {"binary", "csv"}) {
+    SCOPED_TRACE(fmt);
+    NodeConfig cfg;
+    ASSERT_TRUE(linux_node::parse_config(arm_config_for(rec, "imu_uwb_corrected", fmt), "gen.conf",
+                                         cfg, err))
+        << err;
+    app::ArmNodeParams<double> prm;
+    ASSERT_TRUE(linux_node::arm_node_params(cfg, prm, err)) << err;
+    hostsim::trace::Replay rp(tr, "live trace");
+    dw1000::TagParams tp;
+    for (int a = 0; a < 4; ++a) tp.anchors[a] = cfg.anchors[static_cast<std::size_t>(a)].id;
+    std::unique_ptr<drivers::mpu9250::Mpu9250> imu[2];
+    std::unique_ptr<dw1000::Dw1000> dw[2];
+    std::unique_ptr<dw1000::TwrTag> tag[2];
+    app::UnitHardware hw[2];
+    for (int u = 0; u < 2; ++u) {
+      dw1000::Config dc;
+      dc.spi_cs = static_cast<std::uint8_t>(2 + u);
+      dc.irq_line = static_cast<std::uint32_t>(2 + u);
+      dc.short_address = cfg.unit[u].tag_address;
+      imu[u] = std::make_unique<drivers::mpu9250::Mpu9250>(rp.spi(), static_cast<std::uint8_t>(u),
+                                                           rp.clock());
+      dw[u] = std::make_unique<dw1000::Dw1000>(rp.spi(), rp.gpio(), rp.clock(), dc);
+      tag[u] = std::make_unique<dw1000::TwrTag>(*dw[u], rp.clock(), tp);
+      hw[u] = {imu[u].get(), static_cast<std::uint32_t>(u), dw[u].get(), tag[u].get(),
+               static_cast<std::uint32_t>(2 + u)};
+    }
+    std::FILE* f = std::tmpfile();
+    ASSERT_NE(f, nullptr);
+    linux_node::RunOptions opt;
+    opt.out = f;
+    linux_node::ArmRunSummary sum;
+    ASSERT_TRUE(linux_node::run_arm_node(hw, 2, rp.gpio(), rp.clock(), prm, cfg.output_format, opt,
+                                         sum, err))
+        << err;
+    EXPECT_FALSE(rp.diverged()) << rp.error();
+    EXPECT_EQ(rp.remaining(), 0u);
+    EXPECT_EQ(sum.records, live.records.size());
+    std::rewind(f);
+    std::string bytes;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.append(buf, n);
+    std::fclose(f);
+    if (std::string(fmt) == "binary") {
+      ASSERT_EQ(bytes.size(), live.records.size() * app::kNodeRecordBytes);
+      for (std::size_t i = 0; i < live.records.size(); ++i) {
+        app::NodeRecord r;
+        ASSERT_EQ(app::decode_node_record(reinterpret_cast<const std::uint8_t*>(bytes.data()) +
+                                              i * app::kNodeRecordBytes,
+                                          app::kNodeRecordBytes, r),
+                  app::RecordError::kOk);
+        std::uint8_t a[app::kNodeRecordBytes], b[app::kNodeRecordBytes];
+        app::encode_node_record(r, a);
+        app::encode_node_record(live.records[i], b);
+        ASSERT_EQ(0, std::memcmp(a, b, sizeof a)) << "record " << i;
+      }
+    } else {
+      std::string expect = linux_node::arm_csv_header(), line;
+      for (const app::NodeRecord& r : live.records) {
+        linux_node::format_arm_csv(r, line);
+        expect += line;
+      }
+      EXPECT_EQ(bytes, expect);
+      EXPECT_EQ(std::count(bytes.begin(), bytes.end(), '\n'),
+                static_cast<long>(live.records.size() + 1));
+    }
+  }
 }
 
 }  // namespace

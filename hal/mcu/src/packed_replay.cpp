@@ -26,11 +26,27 @@ PackedReplay::PackedReplay(const std::uint8_t* data, std::size_t size) : data_(d
     e.put("packed trace: no BTP1 header (make it with toolchain/trace_pack.py)");
     return;
   }
-  if (data[4] > 1) {
-    e.put("packed trace: bus byte ").dec(data[4]).put(" (0 SPI, 1 I2C)");
+  if (data[4] > 2) {
+    e.put("packed trace: bus byte ").dec(data[4]).put(" (0 SPI, 1 I2C, 2 arm node)");
     return;
   }
   info_.bus = static_cast<PackedBus>(data[4]);
+  if (info_.bus == PackedBus::kArmNode) {
+    if (size < 24 || data[5] < 1 || data[5] > 2) {
+      e.put("packed trace: arm node header: ")
+          .put(size < 24 ? "no wiring block" : "units byte not 1 or 2");
+      return;
+    }
+    ArmWiring& w = info_.arm;
+    w.units = data[5];
+    for (int u = 0; u < 2; ++u) {
+      w.mpu_cs[u] = data[16 + u];
+      w.mpu_int_line[u] = data[18 + u];
+      w.dw_cs[u] = data[20 + u];
+      w.dw_irq_line[u] = data[22 + u];
+    }
+    pos_ = 24;
+  }
   info_.target = data[5];
   info_.int_line = data[6];
   info_.records = rd32(data + 8);

@@ -22,10 +22,38 @@
 //   upper_arm_length_m = 0.30   shoulder to elbow [m], (0, 1]                     default 0.30
 //   forearm_length_m = 0.25     elbow to wrist [m], (0, 1]                        default 0.25
 //   [output]
-//   path = -                    orientation records (t_s,qw,qx,qy,qz); - is stdout  default -
+//   path = -                    records; - is stdout                                default -
+//   format = csv                arm loop: csv (one line per tick, header line) or binary (the
+//                               106-byte NodeRecord of node_record.hpp)           default csv
 //
-// The UWB and arm keys are read and checked now; the node loop uses them once it runs the UWB
-// round (the node-loop issue).
+// The arm node loop (firmware/app ArmNode: one or two units, each an MPU-9250 and a DW1000 tag on
+// SPI, DS-TWR with four anchors, a fusion method):
+//   [node]
+//   loop = arm                  imu (the IMU-only loop, keys above) | arm        default imu
+//   units = 2                   1 (upper arm only) | 2 (upper arm, forearm)        default 2
+//   method = imu_uwb_corrected  imu_euler | imu_rk4 | uwb | imu_uwb | imu_uwb_corrected | best
+//                               (best needs units = 2)               default imu_uwb_corrected
+//   [upper_arm], [forearm]      one section per unit (forearm only with units = 2); gpio.chip
+//                               holds every line
+//   mpu_spi_device = /dev/spidev0.0   spidev node of the unit's MPU-9250                (required)
+//   mpu_spi_mode = 0            SPI mode 0..3                                      default 0
+//   mpu_int = 17                GPIO offset of the MPU-9250 INT line (rising edge)  (required)
+//   dw_spi_device = /dev/spidev1.0    spidev node of the unit's DW1000                  (required)
+//   dw_irq = 22                 GPIO offset of the DW1000 IRQ line (rising edge)    (required)
+//   dw_reset = 27               GPIO offset of the DW1000 RSTn line (driven high: released)
+//                               optional
+//   tag_address = 0x0B01        the tag's 16-bit short address; default 0x0B01 (upper arm),
+//                               0x0B02 (forearm)
+//   [anchors] with loop = arm: exactly 4, ID = the anchor's 16-bit short address (e.g.
+//                               0x0A01 = 0 0 0.5), in the order of the lines
+//   [arm] with loop = arm (arm.json's keys; defaults those of kernels/arm_model.hpp):
+//   shoulder_nominal_m = 1.5 1.5 1.4   shoulder joint, navigation frame [m]   default 1.5 1.5 1.4
+//   upper_arm_length_m, forearm_length_m   as above
+//   upper_arm.offset_m = 0.04 0 -0.24  the unit from the shoulder, segment frame [m]
+//   upper_arm.tag_offset_m = 0 -0.03 0 the tag from the unit [m]
+//   forearm.offset_m = 0.03 0 -0.22    the unit from the elbow [m]
+//   forearm.tag_offset_m = 0 -0.03 0   the tag from the unit [m]
+//   (offsets: each coordinate within +-1 m)
 #pragma once
 
 #include <cstddef>
@@ -43,8 +71,34 @@ struct Anchor {
   double p_nav_m[3] = {0.0, 0.0, 0.0};
 };
 
+enum class NodeLoop : std::uint8_t { kImu, kArm };
+enum class OutputFormat : std::uint8_t { kCsv, kBinary };
+
+/// One unit of the arm loop ([upper_arm] or [forearm]).
+struct UnitConfig {
+  std::string mpu_spi_device;
+  std::uint8_t mpu_spi_mode = 0;
+  unsigned mpu_int_offset = 0;
+  std::string dw_spi_device;
+  unsigned dw_irq_offset = 0;
+  bool has_dw_reset = false;
+  unsigned dw_reset_offset = 0;
+  std::uint16_t tag_address = 0;
+};
+
 struct NodeConfig {
   static constexpr std::size_t kMaxAnchors = 8;
+
+  NodeLoop loop = NodeLoop::kImu;
+  int units = 2;
+  std::string method = "imu_uwb_corrected";  ///< checked with app::parse_arm_method
+  UnitConfig unit[2];                        ///< upper arm, forearm
+  double shoulder_nominal_m[3] = {1.5, 1.5, 1.4};
+  double ua_offset_m[3] = {0.04, 0.0, -0.24};
+  double ua_tag_offset_m[3] = {0.0, -0.03, 0.0};
+  double fa_offset_m[3] = {0.03, 0.0, -0.22};
+  double fa_tag_offset_m[3] = {0.0, -0.03, 0.0};
+  OutputFormat output_format = OutputFormat::kCsv;
 
   ImuBus imu_bus = ImuBus::kSpi;
   std::string imu_spi_device;

@@ -1,4 +1,6 @@
-// The `bracelet` program's loop around firmware/app's ImuNode (the same tick() as every target):
+// The `bracelet` program's loops: run_arm_node around firmware/app's ArmNode (node.loop = arm:
+// init, tick until the HAL stops or a stop is requested, one record per tick in csv or binary),
+// and run_imu_node around firmware/app's ImuNode (the same tick() as every target):
 // init, tick until the HAL stops or a stop is requested (SIGINT/SIGTERM set the flag), one output
 // record per sample tick: `t_s,qw,qx,qy,qz` (t_s from the first tick, 2 decimals; as host-sim
 // replay writes it). Independent of the backends, so tests run it on host-sim's device bench.
@@ -10,9 +12,11 @@
 #include <functional>
 #include <string>
 
+#include "bracelet/app/arm_node.hpp"
 #include "bracelet/app/imu_node.hpp"
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "bracelet/hal/interfaces.hpp"
+#include "bracelet/linux/config.hpp"
 
 namespace bracelet::linux_node {
 
@@ -34,5 +38,29 @@ struct RunSummary {
 bool run_imu_node(drivers::mpu9250::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock,
                   std::uint32_t int_line, const RunOptions& opt, RunSummary& summary,
                   std::string& error);
+
+/// The arm loop's parameters from a configuration (loop = arm): method, arm model, anchors.
+/// False with `error` for a method name parse_config did not check.
+bool arm_node_params(const NodeConfig& cfg, app::ArmNodeParams<double>& out, std::string& error);
+
+/// A csv line per record: the header, then `tick,t_us,flags` and per unit (ua, fa)
+/// `qw,qx,qy,qz,x_m,y_m,z_m,var_x,var_y,var_z,flags` (the fields of node_record.hpp).
+const char* arm_csv_header();
+void format_arm_csv(const app::NodeRecord& r, std::string& line);
+
+struct ArmRunSummary {
+  bool init_ok = false;
+  int failed_unit = -1;
+  bool failed_radio = false;
+  app::ArmNodeCounters counters;
+  std::uint64_t records = 0;
+  bool stopped_by_request = false;
+};
+
+/// Runs ArmNode<double> on `units` (n_units 1 or 2) until the HAL stops, opt.max_ticks or a stop
+/// request; records to opt.out in `format`. False with `error` when init or writing failed.
+bool run_arm_node(const app::UnitHardware* units, int n_units, hal::Gpio& gpio, hal::Clock& clock,
+                  const app::ArmNodeParams<double>& params, OutputFormat format,
+                  const RunOptions& opt, ArmRunSummary& summary, std::string& error);
 
 }  // namespace bracelet::linux_node

@@ -8,9 +8,12 @@
 // now_us() after the end returns the last time served (the packed form keeps no record times).
 //
 // Packed trace BTP1 (made by toolchain/trace_pack.py from a text trace). Little endian.
-//   header, 16 bytes: "BTP1", u8 bus (0 SPI, 1 I2C), u8 cs or 7-bit address, u8 INT line,
-//                     u8 0, u32 record count, u32 text line of the first record (0: unknown,
-//                     records not on consecutive lines)
+//   header, 16 bytes: "BTP1", u8 bus (0 SPI, 1 I2C, 2 arm node), u8 cs or 7-bit address (arm
+//                     node: units, 1 or 2), u8 INT line (arm node: 0), u8 0, u32 record count,
+//                     u32 text line of the first record (0: unknown, records not on consecutive
+//                     lines)
+//   arm node only, 8 more bytes: u8 mpu_cs[2], mpu_int_line[2], dw_cs[2], dw_irq_line[2]
+//                     (upper arm, forearm; the trace's `device arm-bench` line)
 //   records: byte 0 = kind (bits 0-3) | hal::Status (bits 4-6) | bit 7 "TX as the previous record
 //            of this kind" (then the TX bytes are not repeated); then per kind (v = LEB128 varint,
 //            z = zigzag varint of the difference to the last time served by clock-now/gpio-wait):
@@ -32,12 +35,23 @@
 
 namespace bracelet::hal::mcu {
 
-enum class PackedBus : std::uint8_t { kSpi = 0, kI2c = 1 };
+/// kArmNode: the arm node's wiring (two MPU-9250 and two DW1000 on one SPI bus, see ArmWiring).
+enum class PackedBus : std::uint8_t { kSpi = 0, kI2c = 1, kArmNode = 2 };
+
+/// Chip selects and GPIO lines of the arm node's units (index 0 upper arm, 1 forearm).
+struct ArmWiring {
+  std::uint8_t units = 0;
+  std::uint8_t mpu_cs[2] = {0, 0};
+  std::uint8_t mpu_int_line[2] = {0, 0};
+  std::uint8_t dw_cs[2] = {0, 0};
+  std::uint8_t dw_irq_line[2] = {0, 0};
+};
 
 struct PackedTraceInfo {
   PackedBus bus = PackedBus::kSpi;
   std::uint8_t target = 0;  ///< SPI chip select or I2C 7-bit address of the MPU-9250
   std::uint8_t int_line = 0;
+  ArmWiring arm{};  ///< bus kArmNode only
   std::uint32_t records = 0;
   std::uint32_t first_line = 0;  ///< text-trace line of record 0 (0: unknown)
 };
