@@ -90,10 +90,17 @@ bool apply_best_params(const std::string& spec, kernels::OrientEskfParams<double
       error = "best params: value of '" + name + "' is not a number: '" + val + "'";
       return false;
     }
+    if (name == "gyr_scale_with_magnetometer") {  // the one switch: 0 or 1
+      if (v != 0.0 && v != 1.0) {
+        error = "best params: '" + name + "' must be 0 or 1";
+        return false;
+      }
+      p.gyr_scale_with_magnetometer = v == 1.0;
+      continue;
+    }
     double* f = nullptr;
 #define BRACELET_BEST_PARAM(x) \
   if (name == #x) f = &p.x;
-    BRACELET_BEST_PARAM(gravity_m_s2)
     BRACELET_BEST_PARAM(gyr_delay_s)
     BRACELET_BEST_PARAM(gyr_noise_rad_s)
     BRACELET_BEST_PARAM(bias_walk_rad_s2)
@@ -101,10 +108,12 @@ bool apply_best_params(const std::string& spec, kernels::OrientEskfParams<double
     BRACELET_BEST_PARAM(p0_heading_rad)
     BRACELET_BEST_PARAM(p0_bias_rad_s)
     BRACELET_BEST_PARAM(bias_max_rad_s)
+    BRACELET_BEST_PARAM(gyr_scale_p0)
+    BRACELET_BEST_PARAM(gyr_scale_walk_1_sqrt_s)
+    BRACELET_BEST_PARAM(gyr_scale_max)
+    BRACELET_BEST_PARAM(gyr_scale_rate_noise_rad_s)
     BRACELET_BEST_PARAM(acc_lp_tau_s)
     BRACELET_BEST_PARAM(acc_noise_rad)
-    BRACELET_BEST_PARAM(acc_dev_scale_m_s2)
-    BRACELET_BEST_PARAM(acc_reject_m_s2)
     BRACELET_BEST_PARAM(mag_noise_rad)
     BRACELET_BEST_PARAM(mag_norm_tol)
     BRACELET_BEST_PARAM(mag_dip_tol)
@@ -123,10 +132,12 @@ bool apply_best_params(const std::string& spec, kernels::OrientEskfParams<double
       error = "best params: unknown name '" + name + "'";
       return false;
     }
-    // Only the gyro delay may be 0 (off); everything else is a time, noise or tolerance > 0.
-    if (!(v > 0.0) && !(name == "gyr_delay_s" && v == 0.0)) {
+    // Only the gyro delay and the scale estimation may be 0 (off); everything else is a time,
+    // noise or tolerance > 0.
+    const bool zero_ok = name == "gyr_delay_s" || name == "gyr_scale_p0";
+    if (!(v > 0.0) && !(zero_ok && v == 0.0)) {
       error = "best params: '" + name + "' must be > 0" +
-              (name == "gyr_delay_s" ? std::string(" or 0") : std::string());
+              (zero_ok ? std::string(" or 0") : std::string());
       return false;
     }
     *f = v;
@@ -139,7 +150,6 @@ kernels::OrientEskfParams<T> best_params_as(const kernels::OrientEskfParams<doub
   kernels::OrientEskfParams<T> p;
   p.sample_period_s = T(d.sample_period_s);
   p.use_magnetometer = d.use_magnetometer;
-  p.gravity_m_s2 = T(d.gravity_m_s2);
   p.gyr_delay_s = T(d.gyr_delay_s);
   p.gyr_noise_rad_s = T(d.gyr_noise_rad_s);
   p.bias_walk_rad_s2 = T(d.bias_walk_rad_s2);
@@ -147,10 +157,13 @@ kernels::OrientEskfParams<T> best_params_as(const kernels::OrientEskfParams<doub
   p.p0_heading_rad = T(d.p0_heading_rad);
   p.p0_bias_rad_s = T(d.p0_bias_rad_s);
   p.bias_max_rad_s = T(d.bias_max_rad_s);
+  p.gyr_scale_p0 = T(d.gyr_scale_p0);
+  p.gyr_scale_walk_1_sqrt_s = T(d.gyr_scale_walk_1_sqrt_s);
+  p.gyr_scale_max = T(d.gyr_scale_max);
+  p.gyr_scale_rate_noise_rad_s = T(d.gyr_scale_rate_noise_rad_s);
+  p.gyr_scale_with_magnetometer = d.gyr_scale_with_magnetometer;
   p.acc_lp_tau_s = T(d.acc_lp_tau_s);
   p.acc_noise_rad = T(d.acc_noise_rad);
-  p.acc_dev_scale_m_s2 = T(d.acc_dev_scale_m_s2);
-  p.acc_reject_m_s2 = T(d.acc_reject_m_s2);
   p.mag_noise_rad = T(d.mag_noise_rad);
   p.mag_norm_tol = T(d.mag_norm_tol);
   p.mag_dip_tol = T(d.mag_dip_tol);

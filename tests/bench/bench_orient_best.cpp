@@ -1,8 +1,14 @@
 // ns per update of the project's own orientation filter (OrientEskf, "best"): 9D and 6D x double /
-// float / fixed, one sample per iteration. The budget is VQF's ~310 ns per 9D sample.
+// float / fixed, one sample per iteration (6D runs the gyro scale-factor estimation, 9D does not,
+// as by default; best_9d_scale turns it on in 9D). The budget is VQF's ~310 ns per 9D sample.
+// On a shared machine the wall time ("Time") includes the time other processes held the core;
+// the CPU time is the filter's cost. Each row reports the 1-minute load average at its end
+// (counter load1) so that a reader can tell the two apart: run with --benchmark_repetitions=5 and
+// compare medians, and run `uptime` next to it.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "bracelet/kernels/fixed.hpp"
@@ -34,7 +40,7 @@ Vec3<T> to_vec(const Eigen::Vector3d& v) {
   return Vec3<T>(T(v(0)), T(v(1)), T(v(2)));
 }
 
-template <typename T, bool kNineD>
+template <typename T, bool kNineD, bool kScaleIn9d = false>
 void BM_BestUpdate(benchmark::State& st) {
   static const BestSamples s;
   std::vector<Vec3<T>> g, a, m;
@@ -46,6 +52,7 @@ void BM_BestUpdate(benchmark::State& st) {
   OrientEskfParams<T> p;
   p.sample_period_s = T(1.0 / 285.714);
   p.use_magnetometer = kNineD;
+  p.gyr_scale_with_magnetometer = kScaleIn9d;
   OrientEskf<T> f(p);
   Quat<T> q0;
   if (quat_from_acc_mag(a[0], m[0], q0)) f.reset(q0);
@@ -55,12 +62,16 @@ void BM_BestUpdate(benchmark::State& st) {
     benchmark::DoNotOptimize(f.state().q_nav_body);
     i = (i + 1) & 255;
   }
+  double load[1] = {0.0};
+  if (getloadavg(load, 1) == 1) st.counters["load1"] = load[0];
 }
 
 using fixed_t = bracelet::fx::fixed_t;
 BENCHMARK(BM_BestUpdate<double, true>)->Name("best_9d/double");
 BENCHMARK(BM_BestUpdate<float, true>)->Name("best_9d/float");
 BENCHMARK(BM_BestUpdate<fixed_t, true>)->Name("best_9d/fixed");
+BENCHMARK(BM_BestUpdate<double, true, true>)->Name("best_9d_scale/double");
+BENCHMARK(BM_BestUpdate<float, true, true>)->Name("best_9d_scale/float");
 BENCHMARK(BM_BestUpdate<double, false>)->Name("best_6d/double");
 BENCHMARK(BM_BestUpdate<float, false>)->Name("best_6d/float");
 BENCHMARK(BM_BestUpdate<fixed_t, false>)->Name("best_6d/fixed");

@@ -142,6 +142,38 @@ TEST(OrientEskfJacobian, PropagationBiasBlockMatchesFiniteDifferences) {
   }
 }
 
+TEST(OrientEskfJacobian, PropagationScaleBlockMatchesFiniteDifferences) {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double dt = 0.01, eps = 1e-6;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Q q = trial == 0 ? quat_identity<double>() : random_quat(rng);
+    // trial 1: 1e-8 from a zero rate (the Jacobian's columns vanish with w).
+    const V w = trial == 0   ? V(1.0, 0.0, 0.0)
+                : trial == 1 ? V(1e-8, -1e-8, 1e-8)
+                             : V(V(n(rng), n(rng), n(rng)) * 3.0);
+    const Q q_est = quat_mul<double>(q, quat_delta_from_rate<double>(w, dt));
+    Mat3<double> fd;
+    for (int j = 0; j < 3; ++j) {
+      // True scale = estimate + d_s: the true rate is (1 + d_s) w per axis.
+      V wp = w, wm = w;
+      wp(j) *= 1.0 + eps;
+      wm(j) *= 1.0 - eps;
+      const Q qp = quat_mul<double>(q, quat_delta_from_rate<double>(wp, dt));
+      const Q qm = quat_mul<double>(q, quat_delta_from_rate<double>(wm, dt));
+      fd.col(j) = (log_q(quat_mul<double>(qp, quat_conj<double>(q_est))) -
+                   log_q(quat_mul<double>(qm, quat_conj<double>(q_est)))) /
+                  (2 * eps);
+    }
+    const Mat3<double> f = attitude_scale_jacobian<double>(q_est, w, dt);
+    // Exact to first order in |w| dt, like the bias block (columns scale with |w|); 2e-10 is the
+    // rounding floor of the central difference (1e-16 / eps).
+    EXPECT_LT((fd - f).cwiseAbs().maxCoeff(), dt * w.norm() * (1e-6 + 0.6 * w.norm() * dt) + 2e-10)
+        << fd << "\n"
+        << f;
+  }
+}
+
 TEST(OrientEskfHelpers, Atan2PolyAndDeltaQuaternion) {
   for (int i = -180; i <= 180; i += 7) {
     const double a = i * kDeg;
@@ -241,6 +273,69 @@ TEST(OrientEskfMechanism, GyroBiasIsLearntWhileMovingThroughTheCrossCovariance) 
   const RunStats r = run(f, s);
   for (std::uint16_t fl : r.flags) ASSERT_FALSE(fl & kEskfRest);
   EXPECT_LT((r.bias.back() - b1).norm(), 0.3 * b1.norm()) << r.bias.back().transpose();
+}
+
+// 6D, the body turns about all axes for 120 s; the gyro reads w / (1 + s) (a scale-factor error s
+// per axis). Returns the tilt RMSE over 60-120 s [rad] and the final scale estimate [-].
+double tilt_rms_with_scale_error(const V& s_true, bool estimate, V& s_est) {
+  auto rate = [](double t) {
+    return V(2.0 * std::sin(1.1 * t), 1.5 * std::cos(0.8 * t + 0.5), 2.5 * std::sin(0.6 * t + 1.0));
+  };
+  Scene s = make_scene(120.0, quat_identity<double>(), rate, kNoBias, kNoDist, 1.0, 7);
+  for (V& g : s.gyr) g = g.cwiseQuotient(V(V::Ones() + s_true));
+  OrientEskfParams<double> p = synth_params(s);
+  p.use_magnetometer = false;
+  if (!estimate) p.gyr_scale_p0 = 0.0;
+  OrientEskf<double> f(p);
+  const RunStats r = run(f, s);
+  double s2 = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = static_cast<std::size_t>(60.0 / s.dt); i < s.truth.size(); ++i) {
+    const Q e = quat_mul<double>(r.est[i], quat_conj<double>(s.truth[i]));
+    const double incl = 2.0 * std::acos(std::min(1.0, std::hypot(e(0), e(3))));
+    s2 += incl * incl;
+    ++n;
+  }
+  s_est = f.state().gyr_scale_permille * 1e-3;
+  return std::sqrt(s2 / static_cast<double>(n));
+}
+
+TEST(OrientEskfMechanism, GyroScaleErrorIsLearntWhileTurning) {
+  V est, off_est;
+  // A common error of +4 per mille: the tilt error is at least halved, the estimate is positive on
+  // every axis and right on average.
+  const V common(0.004, 0.004, 0.004);
+  const double on = tilt_rms_with_scale_error(common, true, est);
+  const double off = tilt_rms_with_scale_error(common, false, off_est);
+  EXPECT_EQ(off_est, V::Zero());
+  EXPECT_LT(on, 0.5 * off) << on / kDeg << " vs " << off / kDeg << " deg";
+  for (int j = 0; j < 3; ++j) EXPECT_GT(est(j), 0.0) << est.transpose();
+  EXPECT_NEAR(est.mean(), 0.004, 0.0015) << est.transpose();
+  // Different errors per axis: each within 2 per mille, the tilt error at least halved.
+  const V mixed(0.003, -0.002, 0.004);
+  const double on_m = tilt_rms_with_scale_error(mixed, true, est);
+  const double off_m = tilt_rms_with_scale_error(mixed, false, off_est);
+  EXPECT_LT(on_m, 0.5 * off_m) << on_m / kDeg << " vs " << off_m / kDeg << " deg";
+  EXPECT_LT((est - mixed).cwiseAbs().maxCoeff(), 0.002) << est.transpose();
+  // No error: no scale is invented, and the tilt is not worse than without the estimation.
+  const double on_0 = tilt_rms_with_scale_error(V::Zero(), true, est);
+  const double off_0 = tilt_rms_with_scale_error(V::Zero(), false, off_est);
+  EXPECT_LT(est.cwiseAbs().maxCoeff(), 0.001) << est.transpose();
+  EXPECT_LT(on_0, 1.1 * off_0) << on_0 / kDeg << " vs " << off_0 / kDeg << " deg";
+}
+
+TEST(OrientEskfMechanism, GyroScaleEstimationIsOffIn9dByDefault) {
+  auto rate = [](double t) { return V(2.0 * std::sin(1.1 * t), 1.5 * std::cos(0.8 * t), 0.0); };
+  Scene s = make_scene(20.0, quat_identity<double>(), rate, kNoBias, kNoDist, 1.0);
+  for (V& g : s.gyr) g *= 1.0 / 1.004;
+  OrientEskfParams<double> p = synth_params(s);
+  OrientEskf<double> f(p);
+  run(f, s);
+  EXPECT_EQ(f.state().gyr_scale_permille, V::Zero());
+  p.gyr_scale_with_magnetometer = true;
+  OrientEskf<double> g(p);
+  run(g, s);
+  EXPECT_GT(g.state().gyr_scale_permille.cwiseAbs().maxCoeff(), 0.5);
 }
 
 TEST(OrientEskfMechanism, RestIsDetectedAfterTheMinimumTimeAndNotInMotion) {

@@ -1,8 +1,9 @@
 // OrientEskf: the project's own online, causal 9D/6D orientation filter ("best" in host-sim).
 // A multiplicative error-state Kalman filter on q_nav_body with gyro-bias states, a structured
 // (seven-scalar) covariance, a tilt measurement from the specific force low-passed in the
-// navigation frame, a heading-only magnetometer measurement with disturbance rejection, and rest
-// detection. Not in the paper (Shi et al. 2023); the paper's filter is madgwick.hpp.
+// navigation frame, a heading-only magnetometer measurement with disturbance rejection, rest
+// detection, and (6D) an estimate of the gyro scale factors from the tilt loop. Not in the paper
+// (Shi et al. 2023); the paper's filter is madgwick.hpp.
 //
 // ---- Design note -------------------------------------------------------------------------------
 // State. q_nav_body (unit quaternion, ENU, scalar first) and the gyro bias b (body frame). The
@@ -31,17 +32,34 @@
 //   from 2.16 to 2.10 deg and the inclination from 0.92 to 0.85 deg (all 20: 2.01 -> 1.98 deg;
 //   gyr_delay_s = 0 turns it off; for the MPU9250 the DLPF's datasheet delay is the value to start
 //   from).
+// Gyro scale. What was left of the 6D inclination error on BROAD was drift in motion, not noise:
+//   integrating the gyro from the reference over 4 s windows leaves a tilt drift that a per-axis
+//   scale correction of a few per mille removes (fitted per trial: z +1..+6 per mille on 17 of 20
+//   trials, x and y -8..+15), and the low-passed tilt lets such a drift through as a lag (error ~
+//   drift x 2 acc_lp_tau_s; trial 08: -2.5 deg about nav y while turning). The scale s (true rate
+//   (1 + s) w - b) is learnt from the tilt loop itself, the way VQF learns the bias in motion
+//   (Laidig & Seel 2023, motion bias estimation): the loop cancels the drift F_ts s (F_ts = C
+//   diag(w) dt, attitude_scale_jacobian), so its corrections measure it, through the loop's own
+//   delay; the sensitivity of the corrections to s is run through a copy of the loop (update_scale)
+//   and two scalar Kalman updates per sample refine a diagonal scale covariance. A first version
+//   made s error states of the main filter with H = e_i: with the 3 s low-pass in between, that
+//   model is wrong (it diverged to the clamp on synthetic data), and modelling the lag inside the
+//   structured covariance did not converge either. The estimation is on in 6D only by default:
+//   in 9D it lowers the inclination the same way (0.74 -> 0.59 deg) but raises the heading error
+//   (1.80 -> 1.93, total 1.98 -> 2.05: the stationary-magnet trials 28, 29, 31 lose 0.7-1.4 deg),
+//   although the even half alone would have taken it (9D total 2.10 -> 2.06, odd 1.85 -> 2.03);
+//   gyr_scale_with_magnetometer turns it on.
 // Tilt. The accelerometer senses gravity plus linear acceleration. Rotated into the nav frame with
 //   the current estimate and low-passed there (two cascaded first-order stages of acc_lp_tau_s),
 //   linear acceleration averages out (its integral, a velocity, is bounded for a hand-held or worn
 //   unit) while gravity stays: the idea of VQF's inclination correction (Laidig & Seel 2023,
 //   sec. 3.2), here as a Kalman measurement. Attitude corrections are applied to the low-passed
-//   vectors too, so they stay expressed in the current nav frame. An adaptive noise
-//   R = r_acc (1 + (dev / acc_dev_scale)^2) on the low-passed deviation dev = | |a| - g | and a
-//   hard rejection above acc_reject_m_s2 are implemented, but on BROAD a constant R on the
-//   low-passed vector did best: a rejection at 3 m/s^2 cut fast trials off the tilt for tens of
-//   seconds (21: 7.9 deg inclination), so the defaults leave the adaptive term negligible
-//   (acc_dev_scale 100 m/s^2) and reject only impacts (50 m/s^2 low-passed).
+//   vectors too, so they stay expressed in the current nav frame. The noise R is constant: an
+//   adaptive R = r_acc (1 + (dev / acc_dev_scale)^2) on the low-passed deviation
+//   dev = | |a| - g | and a rejection above a threshold were tried and removed (their tuned
+//   values, 100 m/s^2 and 50 m/s^2 low-passed, left them without effect; largest change of any
+//   BROAD sample when removed: 0.008 deg): a rejection at 3 m/s^2 cut fast trials off the tilt
+//   for tens of seconds (21: 7.9 deg inclination), and the low-pass already averages impacts out.
 // Heading. m_nav = C(q) m; the measurement is atan2(m_nav_x, m_nav_y) = d_theta_z (the reference
 //   field lies in the y-z plane, paper eq. 15). Disturbance: the field norm and the sine of the dip
 //   angle are compared with a reference that is learnt at start and then tracked slowly while the
@@ -67,9 +85,17 @@
 // Parameters were chosen on the even-indexed BROAD trials (0-based index in name order: 01, 04,
 //   08, 11, 15, 21, 26, 29, 32, 35) by one-at-a-time sweeps; the odd-indexed ones were only
 //   reported. Mean total RMSE [deg], `host-sim eval-broad --filters best`: even 2.10, odd 1.85,
-//   all 20 1.98 (heading 1.80, inclination 0.74); 6D inclination 0.74 (even 0.85, odd 0.63).
+//   all 20 1.98 (heading 1.80, inclination 0.74); 6D inclination 0.59 (even 0.66, odd 0.52;
+//   0.74, 0.85, 0.63 without the scale estimation). The scale parameters were swept on the even
+//   half's 6D inclination (rate noise 0.05-0.7 rad/s: 0.74-0.66; walk 1e-5-1e-3; p0 0.003-0.008).
 //   A sweep that looked good on the even half and bad on the odd one was not taken (mag_norm_tol
-//   0.28: even 1.93, odd 2.44).
+//   0.28: even 1.93, odd 2.44; the scale estimation in 9D, above): those two decisions used the
+//   odd half, which is then not untouched for them.
+// Cost. Per update one normalisation after the propagation and one after all corrections (the
+//   small correction rotations are multiplied on unnormalised: the same unit quaternion), the
+//   single-axis corrections without their zero terms, and squared norms against squared
+//   tolerances in float/double (fixed point keeps the norms: squares of large vectors overflow
+//   Q11.20). These changed no BROAD sample by more than 6e-12 deg.
 // Use on the node: the same shape as kernels::Madgwick (Params/State, reset(q), update(gyr, acc,
 //   mag) returning flags); the Params' sample_period_s must be the loop's dt, use_magnetometer
 //   selects 9D/6D.
@@ -92,6 +118,8 @@ namespace bracelet::kernels {
 /// = 0.013 au^2) still spans 13000 LSB.
 inline constexpr double kEskfAttUnitRad = 0.03;
 inline constexpr double kEskfBiasUnitRadS = 0.001;
+/// Unit of the gyro scale-factor states: 1e-3 (per mille).
+inline constexpr double kEskfScaleUnit = 0.001;
 
 template <typename T>
 struct OrientEskfParams {
@@ -99,8 +127,6 @@ struct OrientEskfParams {
   T sample_period_s = T(0.01);
   /// false: 6D mode, the magnetometer is ignored (heading is then gyro-only).
   bool use_magnetometer = true;
-  /// Gravity [m/s^2] (only the deviation | |a| - g | uses it).
-  T gravity_m_s2 = T(9.81);
 
   /// Group delay of the gyro samples against the true motion [s], compensated by extrapolating the
   /// rate linearly: w(t) ~ w_i + (w_i - w_{i-1}) delay / dt. MEMS gyros low-pass their output
@@ -116,15 +142,21 @@ struct OrientEskfParams {
   T p0_bias_rad_s = T(0.01);
   /// Largest bias the filter may hold per axis [rad/s] (a clamp, not a prior).
   T bias_max_rad_s = T(0.1);
+  /// Gyro scale-factor estimation (true rate = (1 + s) w_measured - b, s per body axis, learnt
+  /// from the tilt corrections while turning; see the design note): initial standard deviation
+  /// of s [-] (0 turns it off), random walk of s [1/sqrt(s)], largest |s| held [-] (a clamp),
+  /// noise of the tilt correction rate as a measurement of the drift [rad/s], and whether it also
+  /// runs in 9D (off: on BROAD it lowers the 9D inclination but costs more heading, see the note).
+  T gyr_scale_p0 = T(0.005);
+  T gyr_scale_walk_1_sqrt_s = T(3e-4);
+  T gyr_scale_max = T(0.02);
+  T gyr_scale_rate_noise_rad_s = T(0.2);
+  bool gyr_scale_with_magnetometer = false;
 
   /// Low-pass time constant of the nav-frame specific force used as tilt measurement [s].
   T acc_lp_tau_s = T(1.5);
   /// Tilt measurement noise of the low-passed specific force [rad] (standard deviation).
   T acc_noise_rad = T(0.03);
-  /// Deviation scale of the adaptive tilt noise [m/s^2] (R doubles at this deviation).
-  T acc_dev_scale_m_s2 = T(100.0);
-  /// Low-passed | |a| - g | above which the tilt update is skipped [m/s^2].
-  T acc_reject_m_s2 = T(50.0);
 
   /// Heading measurement noise [rad] (standard deviation).
   T mag_noise_rad = T(1.0);
@@ -154,12 +186,12 @@ struct OrientEskfParams {
 
 /// What one update did (bit flags).
 enum OrientEskfFlag : std::uint16_t {
-  kEskfAccUsed = 1u << 0,      ///< tilt update applied
-  kEskfMagUsed = 1u << 1,      ///< heading update applied
-  kEskfAccSkipped = 1u << 2,   ///< accelerometer zero-norm or non-finite
-  kEskfMagSkipped = 1u << 3,   ///< magnetometer zero-norm, non-finite, or horizontal part zero
-  kEskfGyrSkipped = 1u << 4,   ///< gyro non-finite: orientation not propagated
-  kEskfAccRejected = 1u << 5,  ///< acceleration disturbance: tilt update skipped
+  kEskfAccUsed = 1u << 0,     ///< tilt update applied
+  kEskfMagUsed = 1u << 1,     ///< heading update applied
+  kEskfAccSkipped = 1u << 2,  ///< accelerometer zero-norm or non-finite
+  kEskfMagSkipped = 1u << 3,  ///< magnetometer zero-norm, non-finite, or horizontal part zero
+  kEskfGyrSkipped = 1u << 4,  ///< gyro non-finite: orientation not propagated
+  // 1u << 5 unused (was an acceleration rejection that the defaults never triggered)
   kEskfMagRejected = 1u << 6,  ///< magnetic disturbance: heading update skipped
   kEskfRest = 1u << 7,         ///< rest detected: bias measured
   kEskfMagNewField = 1u << 8,  ///< a new steady field was adopted as reference this sample
@@ -167,20 +199,27 @@ enum OrientEskfFlag : std::uint16_t {
 
 template <typename T>
 struct OrientEskfState {
-  Quat<T> q_nav_body = quat_identity<T>();    ///< orientation estimate, body to nav (ENU)
-  Vec3<T> gyr_bias_mrad_s = Vec3<T>::Zero();  ///< gyro bias estimate [mrad/s], body frame
-  Vec3<T> gyr_prev_rad_s = Vec3<T>::Zero();   ///< previous finite gyro sample [rad/s]
-  bool has_prev_gyr = false;                  ///< false until the first finite gyro sample
+  Quat<T> q_nav_body = quat_identity<T>();       ///< orientation estimate, body to nav (ENU)
+  Vec3<T> gyr_bias_mrad_s = Vec3<T>::Zero();     ///< gyro bias estimate [mrad/s], body frame
+  Vec3<T> gyr_scale_permille = Vec3<T>::Zero();  ///< gyro scale-factor error s [1e-3], body axes
+  Vec3<T> gyr_prev_rad_s = Vec3<T>::Zero();      ///< previous finite gyro sample [rad/s]
+  bool has_prev_gyr = false;                     ///< false until the first finite gyro sample
   /// Covariance (see the design note): attitude variances per nav axis [au^2], cross terms
   /// P_tb = diag(c) C(q) [au mrad/s], isotropic bias variance [(mrad/s)^2].
   Vec3<T> p_att_au2 = Vec3<T>::Zero();
   Vec3<T> c_att_bias = Vec3<T>::Zero();
   T p_bias_mrad2_s2 = T(0);
-  /// Specific force low-passed in the nav frame [m/s^2], and | |a| - g | low-passed [m/s^2].
-  /// Two cascaded first-order stages (the first is acc_lp1_nav_m_s2, the output acc_lp_nav_m_s2).
+  /// Scale-factor variances per body axis [permille^2], and the sensitivities of the tilt loop
+  /// to a scale error (rows nav x, y; columns body axes; see update_scale) [au per permille]:
+  /// of the attitude error, and of the two low-pass stages' lag.
+  Vec3<T> p_scale_permille2 = Vec3<T>::Zero();
+  Eigen::Matrix<T, 2, 3> scale_sens_att = Eigen::Matrix<T, 2, 3>::Zero();
+  Eigen::Matrix<T, 2, 3> scale_sens_lag_a = Eigen::Matrix<T, 2, 3>::Zero();
+  Eigen::Matrix<T, 2, 3> scale_sens_lag_b = Eigen::Matrix<T, 2, 3>::Zero();
+  /// Specific force low-passed in the nav frame [m/s^2]: two cascaded first-order stages (the
+  /// first is acc_lp1_nav_m_s2, the output acc_lp_nav_m_s2).
   Vec3<T> acc_lp1_nav_m_s2 = Vec3<T>::Zero();
   Vec3<T> acc_lp_nav_m_s2 = Vec3<T>::Zero();
-  T acc_dev_lp_m_s2 = T(0);
   /// Rest detection: low-passed gyro [rad/s] and specific force [m/s^2] (body), still time [s].
   Vec3<T> rest_gyr_lp_rad_s = Vec3<T>::Zero();
   Vec3<T> rest_acc_lp_m_s2 = Vec3<T>::Zero();
@@ -205,7 +244,14 @@ struct OrientEskfState {
 template <typename T>
 struct OrientEskfCoefficients {
   T dt = T(0.01);
-  T kdt = T(0);            ///< (bias unit / attitude unit) dt: F_tb in the scaled units
+  T kdt = T(0);      ///< (bias unit / attitude unit) dt: F_tb in the scaled units
+  T scale_f = T(0);  ///< (scale unit / attitude unit) dt: F_ts = C diag(w) scale_f [s]
+  T inv_dt = T(0);   ///< 1 / dt [1/s]
+  T r_scale = T(0);  ///< noise of the tilt correction rate [(au/s)^2]
+  T q_scale = T(0);  ///< scale process noise per sample [permille^2]
+  T scale_max_permille = T(20);
+  T scale_unit = T(kEskfScaleUnit);
+  bool scale_on = true;    ///< gyr_scale_p0 > 0
   T gyr_extrap = T(0);     ///< gyr_delay_s / dt [-]
   T q_att = T(0);          ///< attitude process noise per sample [au^2]
   T q_bias = T(0);         ///< bias process noise per sample [(mrad/s)^2]
@@ -216,7 +262,9 @@ struct OrientEskfCoefficients {
   T a_rest = T(0);         ///< rest detection
   T a_mag_ref = T(0);      ///< reference tracking
   T a_mag_cand = T(0);     ///< candidate field
-  T inv_dev_scale = T(0);  ///< 1 / acc_dev_scale [s^2/m]
+  T rest_gyr_tol2 = T(0);  ///< rest_gyr_tol_rad_s^2 [(rad/s)^2] (float/double: no square root)
+  T rest_acc_tol2 = T(0);  ///< rest_acc_tol_m_s2^2 [(m/s^2)^2]
+  T mag_gate2 = T(0);      ///< mag_gate_sigma^2 [-]
   T inv_att_unit = T(1.0 / kEskfAttUnitRad);
   T att_unit = T(kEskfAttUnitRad);
   T bias_unit = T(0.001);
@@ -294,6 +342,13 @@ inline Eigen::Matrix<T, 1, 3> heading_measurement_jacobian(const Vec3<T>& m_nav)
   return h;
 }
 
+/// Propagation Jacobian of the nav attitude error w.r.t. the gyro scale-factor error s (true rate
+/// (1 + s) w - b) over one step dt: d(d_theta) / d(s) = C(q) diag(w) dt (rad per unit scale).
+template <typename T>
+inline Mat3<T> attitude_scale_jacobian(const Quat<T>& q_nav_body, const Vec3<T>& w_rad_s, T dt_s) {
+  return quat_to_rotmat(q_nav_body) * Vec3<T>(w_rad_s * dt_s).asDiagonal();
+}
+
 /// Propagation Jacobian of the nav attitude error w.r.t. the body gyro-bias error over one step
 /// dt: d(d_theta) / d(d_b) = -C(q) dt (rad per rad/s), the F_tb block of the design note.
 template <typename T>
@@ -338,6 +393,10 @@ class OrientEskf {
     state_.p_att_au2 = Vec3<T>(pt * pt, pt * pt, ph * ph);
     const T pb = params_.p0_bias_rad_s * ub;
     state_.p_bias_mrad2_s2 = pb * pb;
+    if (coef_.scale_on) {
+      const T ps = params_.gyr_scale_p0 * T(1.0 / kEskfScaleUnit);
+      state_.p_scale_permille2 = Vec3<T>(ps * ps, ps * ps, ps * ps);
+    }
   }
 
   /// One update with the gyro [rad/s], accelerometer (specific force [m/s^2]) and magnetometer
@@ -357,10 +416,12 @@ class OrientEskf {
     }
 
     // ---- Propagation: strapdown with the bias-corrected rate, then the covariance.
+    Vec3<T> w_meas = Vec3<T>::Zero();  // delay-compensated measured rate [rad/s]
     if (gyr_ok) {
       const Vec3<T> w_prev = s.has_prev_gyr ? s.gyr_prev_rad_s : gyr_rad_s;
-      const Vec3<T> w =
-          gyr_rad_s + (gyr_rad_s - w_prev) * k.gyr_extrap - s.gyr_bias_mrad_s * k.bias_unit;
+      w_meas = gyr_rad_s + (gyr_rad_s - w_prev) * k.gyr_extrap;
+      Vec3<T> w = w_meas - s.gyr_bias_mrad_s * k.bias_unit;
+      if (k.scale_on) w += w_meas.cwiseProduct(s.gyr_scale_permille) * k.scale_unit;
       s.gyr_prev_rad_s = gyr_rad_s;
       s.has_prev_gyr = true;
       Quat<T> qn;
@@ -369,6 +430,7 @@ class OrientEskf {
     } else {
       flags |= kEskfGyrSkipped;
     }
+    const Mat3<T> c_nb = quat_to_rotmat(s.q_nav_body);
     for (int i = 0; i < 3; ++i) {
       // P_tt' = P_tt - dt (P_tb C^T + C P_bt) + dt^2 C P_bb C^T + Q; P_tb' = diag(c - dt p_b) C.
       T p = s.p_att_au2(i) - T(2) * k.kdt * s.c_att_bias(i) + k.kdt * (k.kdt * s.p_bias_mrad2_s2) +
@@ -377,8 +439,10 @@ class OrientEskf {
       s.c_att_bias(i) -= k.kdt * s.p_bias_mrad2_s2;
     }
     s.p_bias_mrad2_s2 += k.q_bias;
-
-    const Mat3<T> c_nb = quat_to_rotmat(s.q_nav_body);
+    // The corrections below multiply small rotations onto q without normalising each product;
+    // q is normalised once at the end (the same unit quaternion: normalising is a scale factor
+    // and the product is bilinear). They all use c_nb, the orientation after the propagation.
+    const Quat<T> q_propagated = s.q_nav_body;
 
     // ---- Rest detection and bias measurement.
     if (acc_ok && gyr_ok) {
@@ -386,11 +450,12 @@ class OrientEskf {
       s.rest_acc_lp_m_s2 += (acc_m_s2 - s.rest_acc_lp_m_s2) * k.a_rest;
       // Still: small deviations from the low-passes and a small bias-corrected rate (a slow,
       // steady turn has small deviations too, and must not be taken for a bias).
-      const bool still =
-          norm(Vec3<T>(gyr_rad_s - s.rest_gyr_lp_rad_s)) < params_.rest_gyr_tol_rad_s &&
-          norm(Vec3<T>(s.rest_gyr_lp_rad_s - s.gyr_bias_mrad_s * k.bias_unit)) <
-              params_.rest_gyr_tol_rad_s &&
-          norm(Vec3<T>(acc_m_s2 - s.rest_acc_lp_m_s2)) < params_.rest_acc_tol_m_s2;
+      const bool still = norm_below(Vec3<T>(gyr_rad_s - s.rest_gyr_lp_rad_s),
+                                    params_.rest_gyr_tol_rad_s, k.rest_gyr_tol2) &&
+                         norm_below(Vec3<T>(s.rest_gyr_lp_rad_s - s.gyr_bias_mrad_s * k.bias_unit),
+                                    params_.rest_gyr_tol_rad_s, k.rest_gyr_tol2) &&
+                         norm_below(Vec3<T>(acc_m_s2 - s.rest_acc_lp_m_s2),
+                                    params_.rest_acc_tol_m_s2, k.rest_acc_tol2);
       s.rest_time_s = still ? s.rest_time_s + k.dt : T(0);
       if (s.rest_time_s >= params_.rest_min_s) {
         flags |= kEskfRest;
@@ -406,20 +471,15 @@ class OrientEskf {
       const Vec3<T> a_nav = c_nb * acc_m_s2;
       s.acc_lp1_nav_m_s2 += (a_nav - s.acc_lp1_nav_m_s2) * k.a_acc;
       s.acc_lp_nav_m_s2 += (s.acc_lp1_nav_m_s2 - s.acc_lp_nav_m_s2) * k.a_acc;
-      T dev = norm(acc_m_s2) - params_.gravity_m_s2;
-      if (dev < T(0)) dev = -dev;
-      s.acc_dev_lp_m_s2 += (dev - s.acc_dev_lp_m_s2) * k.a_acc;
       Vec3<T> up;
-      if (s.acc_dev_lp_m_s2 > params_.acc_reject_m_s2) {
-        flags |= kEskfAccRejected;
-      } else if (normalize_into(s.acc_lp_nav_m_s2, up)) {
-        const T d = s.acc_dev_lp_m_s2 * k.inv_dev_scale;
-        const T r = k.r_acc * (T(1) + d * d);
+      if (normalize_into(s.acc_lp_nav_m_s2, up)) {
         const Eigen::Matrix<T, 2, 1> z = tilt_measurement(up);
         s.innovation_rad(0) = z(0);
         s.innovation_rad(1) = z(1);
-        update_axis(0, z(0) * k.inv_att_unit, r, c_nb);
-        update_axis(1, z(1) * k.inv_att_unit, r, c_nb);
+        T kx, ky;
+        const T cx = update_axis(0, z(0) * k.inv_att_unit, k.r_acc, c_nb, kx);
+        const T cy = update_axis(1, z(1) * k.inv_att_unit, k.r_acc, c_nb, ky);
+        if (k.scale_on && gyr_ok) update_scale(cx, cy, kx, ky, w_meas, c_nb);
         flags |= kEskfAccUsed;
       } else {
         flags |= kEskfAccSkipped;
@@ -430,6 +490,11 @@ class OrientEskf {
 
     // ---- Heading from the magnetometer.
     if (params_.use_magnetometer) flags |= update_mag(mag, c_nb);
+
+    if (flags & (kEskfRest | kEskfAccUsed | kEskfMagUsed)) {
+      Quat<T> qn;
+      s.q_nav_body = normalize_into(s.q_nav_body, qn) ? qn : q_propagated;
+    }
     return flags;
   }
 
@@ -460,23 +525,36 @@ class OrientEskf {
     k.a_rest = T(dt / (d(p.rest_lp_tau_s) + dt));
     k.a_mag_ref = T(dt / (d(p.mag_ref_tau_s) + dt));
     k.a_mag_cand = T(dt / (d(p.mag_cand_tau_s) + dt));
-    k.inv_dev_scale = T(1.0 / d(p.acc_dev_scale_m_s2));
+    if constexpr (!fx::is_fixed_v<T>) {  // squares of tolerances: fixed point keeps the norms
+      k.rest_gyr_tol2 = T(d(p.rest_gyr_tol_rad_s) * d(p.rest_gyr_tol_rad_s));
+      k.rest_acc_tol2 = T(d(p.rest_acc_tol_m_s2) * d(p.rest_acc_tol_m_s2));
+      k.mag_gate2 = T(d(p.mag_gate_sigma) * d(p.mag_gate_sigma));
+    }
     k.p_att_max = T(900.0);  // (0.9 rad)^2: beyond that the linearisation means nothing anyway
     k.bias_max_mrad_s = T(d(p.bias_max_rad_s) / bu);
+    const double su = kEskfScaleUnit, sw = d(p.gyr_scale_walk_1_sqrt_s) / su;
+    k.scale_unit = T(su);
+    k.scale_f = T(su / au * dt);
+    k.inv_dt = T(1.0 / dt);
+    const double rs = d(p.gyr_scale_rate_noise_rad_s) / au;
+    k.r_scale = T(rs * rs);
+    k.q_scale = T(sw * sw * dt);
+    k.scale_max_permille = T(d(p.gyr_scale_max) / su);
+    k.scale_on = d(p.gyr_scale_p0) > 0.0 && (!p.use_magnetometer || p.gyr_scale_with_magnetometer);
   }
 
   /// Scalar update of nav attitude axis i with innovation nu [au] and noise r [au^2].
-  void update_axis(int i, T nu, T r, const Mat3<T>& c_nb) {
+  /// Returns the attitude correction applied [au].
+  T update_axis(int i, T nu, T r, const Mat3<T>& c_nb, T& kp_out) {
     State& s = state_;
     const T p = s.p_att_au2(i), c = s.c_att_bias(i);
     const T sinv = T(1) / (p + r);
     const T kp = p * sinv, kc = c * sinv;  // gains of attitude [-] and bias [mrad/s per au]
+    kp_out = kp;
     // Attitude correction along nav axis i [rad]: q <- Exp(d_theta) (x) q; the low-passed nav
     // specific force turns with the nav frame estimate (it is expressed in it).
-    const T dth = kp * nu * coef_.att_unit;
-    Vec3<T> d = Vec3<T>::Zero();
-    d(i) = dth;
-    apply_attitude_correction(d);
+    const T dth_au = kp * nu;
+    rotate_about_nav_axis(i, dth_au * coef_.att_unit);
     // Bias correction: K_b = c C^T e_i / S.
     Vec3<T> b = s.gyr_bias_mrad_s + c_nb.row(i).transpose() * (kc * nu);
     clamp_bias(b);
@@ -487,6 +565,7 @@ class OrientEskf {
     s.p_bias_mrad2_s2 = pb > T(0) ? pb : T(0);
     s.p_att_au2(i) = p - kp * p;
     s.c_att_bias(i) = c - kp * c;
+    return dth_au;
   }
 
   /// Direct bias measurement z [mrad/s] (rest), isotropic noise r_rest: exact in the structured
@@ -513,15 +592,103 @@ class OrientEskf {
     s.p_bias_mrad2_s2 = pb * coef_.r_rest * sinv;
   }
 
+  /// q <- [1, d_theta / 2] (x) q (not normalised: update() does that once), and the low-passed
+  /// nav vectors a_lp <- Exp(d_theta) a_lp (first order).
   void apply_attitude_correction(const Vec3<T>& d_theta_rad) {
     State& s = state_;
     const Quat<T> dq(T(1), d_theta_rad(0) * T(0.5), d_theta_rad(1) * T(0.5),
                      d_theta_rad(2) * T(0.5));
-    Quat<T> qn;
-    if (normalize_into(quat_mul(dq, s.q_nav_body), qn)) s.q_nav_body = qn;
-    // a_lp <- Exp(d_theta) a_lp (first order).
+    s.q_nav_body = quat_mul(dq, s.q_nav_body);
     s.acc_lp1_nav_m_s2 += d_theta_rad.cross(s.acc_lp1_nav_m_s2);
     s.acc_lp_nav_m_s2 += d_theta_rad.cross(s.acc_lp_nav_m_s2);
+  }
+
+  /// apply_attitude_correction(d_theta_rad e_i) with the zero terms left out (same result).
+  void rotate_about_nav_axis(int i, T d_theta_rad) {
+    State& s = state_;
+    Quat<T>& q = s.q_nav_body;
+    const T h = d_theta_rad * T(0.5);
+    const T w = q(0), x = q(1), y = q(2), z = q(3);
+    // [1, h e_i] (x) q; e_i x a for the low-passed vectors.
+    auto turn = [&](Vec3<T>& a) {
+      const T a0 = a(0), a1 = a(1), a2 = a(2);
+      if (i == 0) {
+        a(1) = a1 + d_theta_rad * -a2;
+        a(2) = a2 + d_theta_rad * a1;
+      } else if (i == 1) {
+        a(0) = a0 + d_theta_rad * a2;
+        a(2) = a2 + d_theta_rad * -a0;
+      } else {
+        a(0) = a0 + d_theta_rad * -a1;
+        a(1) = a1 + d_theta_rad * a0;
+      }
+    };
+    if (i == 0) {
+      q = Quat<T>(w - h * x, x + h * w, y - h * z, z + h * y);
+    } else if (i == 1) {
+      q = Quat<T>(w - h * y, x + h * z, y + h * w, z - h * x);
+    } else {
+      q = Quat<T>(w - h * z, x - h * y, y + h * x, z + h * w);
+    }
+    turn(s.acc_lp1_nav_m_s2);
+    turn(s.acc_lp_nav_m_s2);
+  }
+
+  /// Gyro scale factor from the tilt corrections (cf. VQF's motion bias estimation, Laidig &
+  /// Seel 2023): while the body turns, a scale error ds makes the attitude drift by
+  /// F_ts ds per sample (F_ts = C diag(w) dt, attitude_scale_jacobian), and the tilt loop answers
+  /// with corrections [cx, cy]. The answer is delayed by the low-pass (the tilt measures
+  /// d_theta minus the drift the low-pass has not yet seen, E ds, E = the drift weighted by
+  /// (1 + x / tau) e^(-x / tau) over its age x) and by the gain kp, so the measurement model of the
+  /// corrections is their sensitivity to ds, run through the same loop: per sample
+  ///   G += F_ts; E_a = (1 - a) E_a + F_ts; E_b += a (E_a - E_b); H = kp (G - E_a - E_b); G -= H,
+  /// and [cx, cy] / dt = H ds / dt + noise (gyr_scale_rate_noise_rad_s): two scalar Kalman updates
+  /// of the diagonal scale covariance. The noise keeps the adaptation slow against the loop.
+  void update_scale(T cx_au, T cy_au, T kx, T ky, const Vec3<T>& w_meas, const Mat3<T>& c_nb) {
+    State& s = state_;
+    const Coefficients& k = coef_;
+    s.p_scale_permille2 += Vec3<T>::Constant(k.q_scale);
+    Eigen::Matrix<T, 2, 3> h;  // d(correction) / d(ds) [au per permille], per sample
+    for (int i = 0; i < 2; ++i) {
+      const T kp = i == 0 ? kx : ky;
+      for (int j = 0; j < 3; ++j) {
+        const T f = c_nb(i, j) * (w_meas(j) * k.scale_f);
+        const T la = s.scale_sens_lag_a(i, j) - s.scale_sens_lag_a(i, j) * k.a_acc + f;
+        s.scale_sens_lag_a(i, j) = la;
+        s.scale_sens_lag_b(i, j) += (la - s.scale_sens_lag_b(i, j)) * k.a_acc;
+        const T g = s.scale_sens_att(i, j) + f;
+        const T hij = kp * (g - la - s.scale_sens_lag_b(i, j));
+        h(i, j) = hij;
+        s.scale_sens_att(i, j) = g - hij;
+      }
+    }
+    for (int i = 0; i < 2; ++i) {
+      const T y = (i == 0 ? cx_au : cy_au) * k.inv_dt;  // correction rate [au/s]
+      Vec3<T> hr = h.row(i).transpose() * k.inv_dt;     // [au/s per permille]
+      T sv = k.r_scale;
+      for (int j = 0; j < 3; ++j) sv += hr(j) * hr(j) * s.p_scale_permille2(j);
+      const T sinv = T(1) / sv;
+      for (int j = 0; j < 3; ++j) {
+        const T ph = s.p_scale_permille2(j) * hr(j);
+        T v = s.gyr_scale_permille(j) + ph * sinv * y;
+        if (v > k.scale_max_permille) v = k.scale_max_permille;
+        if (v < -k.scale_max_permille) v = -k.scale_max_permille;
+        s.gyr_scale_permille(j) = v;
+        s.p_scale_permille2(j) -= ph * sinv * ph;
+      }
+    }
+  }
+
+  /// |v| < tol: compared as |v|^2 < tol^2 in float/double (no square root); fixed point compares
+  /// the norm (the square of a large vector does not fit Q11.20).
+  static bool norm_below(const Vec3<T>& v, T tol, T tol2) {
+    if constexpr (fx::is_fixed_v<T>) {
+      (void)tol2;
+      return norm(v) < tol;
+    } else {
+      (void)tol;
+      return v.squaredNorm() < tol2;
+    }
   }
 
   void clamp_bias(Vec3<T>& b) const {
@@ -581,14 +748,20 @@ class OrientEskf {
     const T z = heading_measurement(m_nav);
     s.innovation_rad(2) = z;
     const T nu = z * k.inv_att_unit;
-    // Gate: nu^2 > g^2 S, compared as |nu| > g sqrt(S) (no square of a large number in Q11.20).
-    const T gate = params_.mag_gate_sigma * sqrt_of(s.p_att_au2(2) + k.r_mag);
-    if ((nu < T(0) ? -nu : nu) > gate && s.mag_gate_time_s < params_.mag_new_field_s) {
+    // Gate: nu^2 > g^2 S; fixed point compares |nu| > g sqrt(S) (no square of a large number).
+    bool outside;
+    if constexpr (fx::is_fixed_v<T>) {
+      outside = (nu < T(0) ? -nu : nu) > params_.mag_gate_sigma * sqrt_of(s.p_att_au2(2) + k.r_mag);
+    } else {
+      outside = nu * nu > k.mag_gate2 * (s.p_att_au2(2) + k.r_mag);
+    }
+    if (outside && s.mag_gate_time_s < params_.mag_new_field_s) {
       s.mag_gate_time_s += k.dt;
       return flags | kEskfMagRejected;
     }
     s.mag_gate_time_s = T(0);
-    update_axis(2, nu, k.r_mag, c_nb);
+    T kz;
+    update_axis(2, nu, k.r_mag, c_nb, kz);
     return flags | kEskfMagUsed;
   }
 
