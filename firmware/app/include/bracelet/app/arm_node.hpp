@@ -90,7 +90,9 @@ struct ArmNodeParams {
   /// Arm model: shoulder, segment lengths, unit and tag lever arms (arm.json).
   kernels::ArmParams<T> arm{};
   /// Anchor positions, navigation frame [m], in the order of the tags' TagParams::anchors.
-  kernels::Vec3<T> anchors_nav_m[kNodeAnchors] = {};
+  kernels::Vec3<T> anchors_nav_m[kNodeAnchors] = {
+      kernels::Vec3<T>::Zero(), kernels::Vec3<T>::Zero(), kernels::Vec3<T>::Zero(),
+      kernels::Vec3<T>::Zero()};
   /// Sample period of the IMUs [s] (100 Hz).
   T sample_period_s = T(0.01);
   /// Alignment at start [ticks with a usable sample of every unit]. 200 = 2 s.
