@@ -11,7 +11,10 @@ over the .ci graphs of BUILD_DIR, each function counted with its own frame. Call
 (the HAL's virtual functions) are taken as a call of the deepest HAL port method in the graph
 (names matching INDIRECT_TARGETS); functions without a graph (libgcc soft float, newlib memcpy...)
 count 0 and are listed. Exit 1 when a function's frame is dynamic, when the graph has recursion
-reachable from the root, or when malloc is linked.
+reachable from the root (except the bounded recursions listed in BOUNDED_RECURSION, whose frame
+is counted `bound` times), or when malloc is linked (newlib's reentrant entry points _malloc_r...
+are allowed when hal/mcu's failing replacements define them: no libc allocator object in the
+image's .map).
 """
 import glob
 import os
@@ -21,6 +24,14 @@ import sys
 
 INDIRECT_TARGETS = re.compile(r"(SpiPort|I2cPort|GpioPort|ClockPort|semihost4Link)")
 HEAP_SYMBOLS = ("malloc", "_malloc_r", "calloc", "realloc", "_Znwj", "_Znaj")
+REENTRANT_HEAP = ("_malloc_r", "_calloc_r", "_realloc_r", "_free_r")
+LIBC_ALLOCATOR = re.compile(r"lib_a-(nano-)?mallocr\.o")
+# Recursions known to be bounded: function -> (bound on its nesting, why).
+BOUNDED_RECURSION = {
+    "_ZN8bracelet6dw10006TwrTag14begin_exchangeEv": (
+        8, "an exchange that fails at once ends and begins the next anchor's: at most "
+           "TagParams::n_anchors <= kMaxAnchors = 8 nested (drivers/dw1000/twr.cpp)"),
+}
 
 
 def sections(elf):
@@ -75,7 +86,8 @@ def worst_depth(root, frames, edges):
         if fn in memo:
             return memo[fn]
         if fn in path:
-            recursion.append(" -> ".join(list(path[path.index(fn):]) + [fn]))
+            if fn not in BOUNDED_RECURSION:
+                recursion.append(" -> ".join(list(path[path.index(fn):]) + [fn]))
             return 0, [fn]
         if fn == "__indirect_call":
             callees = indirect
@@ -85,7 +97,7 @@ def worst_depth(root, frames, edges):
                 unknown.add(fn)
                 return 0, [fn]
             callees = edges.get(fn, ())
-            own = frames[fn]
+            own = frames[fn] * (BOUNDED_RECURSION[fn][0] if fn in BOUNDED_RECURSION else 1)
         best, chain = 0, []
         for c in callees:
             d, ch = depth(c, path + [fn])
@@ -119,11 +131,22 @@ def report(elf, build_dir):
                         text=True).stdout
     syms = {l.split()[-1] for l in nm.splitlines() if l.split()}
     heap = [h for h in HEAP_SYMBOLS if h in syms]
+    map_path = os.path.splitext(elf)[0] + ".map"
+    libc_alloc = False
+    if os.path.exists(map_path):
+        with open(map_path, errors="replace") as f:
+            libc_alloc = bool(LIBC_ALLOCATOR.search(f.read()))
+    replaced = os.path.exists(map_path) and not libc_alloc
+    if replaced:
+        heap = [h for h in heap if h not in REENTRANT_HEAP]
     if heap:
         ok = False
         print(f"{name}: heap: FAIL, linked: {' '.join(heap)}")
     else:
-        print(f"{name}: heap: none linked (no malloc/new; _sbrk {'fails always' if '_sbrk' in syms else 'absent'})")
+        repl = ("; newlib's _malloc_r... replaced by failing ones"
+                if replaced and "_malloc_r" in syms else "")
+        print(f"{name}: heap: none linked (no malloc/new{repl}; _sbrk "
+              f"{'fails always' if '_sbrk' in syms else 'absent'})")
     frames, edges, dynamic = load_graph(build_dir)
     if not frames:
         print(f"{name}: stack: no call graphs in {build_dir} (configure with -DBRACELET_STACK_USAGE=ON)")
@@ -150,6 +173,10 @@ def report(elf, build_dir):
     if recursion:
         ok = False
         print(f"{name}: stack: FAIL, recursion: {recursion[0]}")
+    for fn in sorted(BOUNDED_RECURSION.keys() & reach):
+        bound, why = BOUNDED_RECURSION[fn]
+        print(f"{name}: stack: bounded recursion of {demangle([fn])[0]} counted {bound} times "
+              f"({why})")
     ext = sorted(u for u in unknown if u != "__indirect_call")
     print(f"{name}: {len(ext)} callees without a call graph (library code, counted 0): "
           f"{' '.join(ext[:12])}{' ...' if len(ext) > 12 else ''}")

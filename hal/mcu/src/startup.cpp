@@ -2,7 +2,10 @@
 // .data, zero .bss, paint the stack, enable the FPU where there is one, run the static
 // constructors, call bracelet_main(); a fault prints its name through semihosting and exits
 // with code 3.
-// The no-heap hooks: _sbrk always fails (and counts), operator delete traps.
+// The no-heap hooks: _sbrk always fails (and counts); newlib's reentrant allocator entry points
+// (_malloc_r, _calloc_r, _realloc_r: pulled in by snprintf's formatter, which the DW1000 driver
+// uses for its error text, though formatting into a buffer never allocates) are replaced by ones
+// that return nothing and count, so libc's allocator is not linked at all; operator delete traps.
 #include <cstddef>
 #include <cstdint>
 
@@ -128,6 +131,27 @@ std::uint32_t heap_requests() {
 extern "C" void* _sbrk(std::ptrdiff_t) {
   ++g_heap_requests;
   return reinterpret_cast<void*>(-1);
+}
+
+// newlib's allocator, replaced (see the file comment; toolchain/footprint.py checks that libc's is
+// not in the image).
+extern "C" {
+struct _reent;
+void* _malloc_r(_reent*, std::size_t) {
+  ++g_heap_requests;
+  return nullptr;
+}
+void* _calloc_r(_reent*, std::size_t, std::size_t) {
+  ++g_heap_requests;
+  return nullptr;
+}
+void* _realloc_r(_reent*, void*, std::size_t) {
+  ++g_heap_requests;
+  return nullptr;
+}
+void _free_r(_reent*, void* p) {
+  if (p != nullptr) fault("fault: free of a block the heap never gave (no heap)\n");
+}
 }
 
 // Deleting destructors of the HAL interfaces reference operator delete; nothing is ever deleted.
