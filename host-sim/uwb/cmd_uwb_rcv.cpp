@@ -1,8 +1,10 @@
 // host-sim uwb-rcv / eval-uwb-rcv: the UWB filters on the rcv_uwb recordings.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "uwb/range_source.hpp"
@@ -36,14 +38,21 @@ const char kUwbRcvHelp[] =
     "  --motion  cv (default, constant velocity) or rw (random walk)\n"
     "  --range-sigma M, --acc-psd Q, --pos-psd Q, --gate CHI2, --huber K, --height-sigma M,\n"
     "  --calib-s S: override the robust filter's settings (defaults: see uwb_ekf.hpp, README)\n"
+    "  --bias-states none|common|anchor, --bias-sigma M, --bias-tau S: range-bias states\n"
+    "            (default none)\n"
+    "  --pw-db DB, --pw-ref DBM, --pw-max X: range sigma x clamp(1 + (ref - Rxpower) / DB,\n"
+    "            0.7, X) (defaults 8 dB, -70 dBm, 3; --pw-db 0: one sigma for all ranges)\n"
     "  --diag    per-range diagnostics: t_s,anchor,range_m,truth_err_m,innovation_m,S_m2,\n"
     "            test_ratio,weight,status\n";
 
 const char kEvalHelp[] =
-    "usage: host-sim eval-uwb-rcv [DATADIR] [--source direct|ds-twr]\n"
+    "usage: host-sim eval-uwb-rcv [DATADIR] [--source direct|ds-twr] [--limit]\n"
     "\n"
     "Runs the robust and the paper filter on DATADIR/sequence1..3 (default:\n"
-    "../shared/data/rcv_uwb) with one set of settings and prints their numbers side by side.\n";
+    "../shared/data/rcv_uwb) with one set of settings and prints their numbers side by side.\n"
+    "  --limit  also the accuracy limit analysis (an oracle, uses the reference): the robust\n"
+    "           filter with every range corrected by its anchor's true error averaged over a\n"
+    "           centred window of 1, 2, 4, 8 s (orac-Ns rows)\n";
 
 const char* status_name(kernels::UwbUpdateStatus s) {
   switch (s) {
@@ -146,7 +155,7 @@ int cmd_uwb_rcv(int argc, char** argv) {
       return 0;
     }
     if ((a == "--out" || a == "--filter" || a == "--source" || a == "--bias" || a == "--motion" ||
-         a == "--diag") &&
+         a == "--diag" || a == "--bias-states") &&
         !has_value) {
       std::fprintf(stderr, "uwb-rcv: %s needs a value\n", a.c_str());
       return 2;
@@ -167,6 +176,19 @@ int cmd_uwb_rcv(int argc, char** argv) {
       }
     } else if (a == "--source") {
       if (!parse_source(argv[++i], opt)) return 2;
+    } else if (a == "--bias-states") {
+      const std::string v = argv[++i];
+      if (v == "none") {
+        opt.robust.bias_states = kernels::UwbBiasStates::kNone;
+      } else if (v == "common") {
+        opt.robust.bias_states = kernels::UwbBiasStates::kCommon;
+      } else if (v == "anchor") {
+        opt.robust.bias_states = kernels::UwbBiasStates::kPerAnchor;
+      } else {
+        std::fprintf(stderr, "uwb-rcv: unknown bias states '%s' (none, common, anchor)\n",
+                     v.c_str());
+        return 2;
+      }
     } else if (a == "--motion") {
       const std::string v = argv[++i];
       if (v == "cv") {
@@ -178,7 +200,8 @@ int cmd_uwb_rcv(int argc, char** argv) {
         return 2;
       }
     } else if (a == "--range-sigma" || a == "--acc-psd" || a == "--pos-psd" || a == "--gate" ||
-               a == "--huber" || a == "--calib-s" || a == "--height-sigma") {
+               a == "--huber" || a == "--calib-s" || a == "--height-sigma" || a == "--bias-sigma" ||
+               a == "--bias-tau" || a == "--pw-db" || a == "--pw-ref" || a == "--pw-max") {
       if (!has_value) {
         std::fprintf(stderr, "uwb-rcv: %s needs a value\n", a.c_str());
         return 2;
@@ -186,7 +209,8 @@ int cmd_uwb_rcv(int argc, char** argv) {
       const std::string v = argv[++i];
       char* end = nullptr;
       const double x = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !(x >= 0.0 && x < 1e3)) {
+      if (end == v.c_str() || *end != '\0' || !(std::abs(x) < 1e3) ||
+          (x < 0.0 && a != "--pw-ref")) {
         std::fprintf(stderr, "uwb-rcv: %s: '%s' is not a number in [0, 1000)\n", a.c_str(),
                      v.c_str());
         return 2;
@@ -198,6 +222,11 @@ int cmd_uwb_rcv(int argc, char** argv) {
       if (a == "--huber") opt.robust.huber_k = x;
       if (a == "--calib-s") opt.calib_s = x;
       if (a == "--height-sigma") opt.robust.height_prior_sigma_m = x;
+      if (a == "--bias-sigma") opt.robust.bias_sigma_m = x;
+      if (a == "--bias-tau") opt.robust.bias_tau_s = x;
+      if (a == "--pw-db") opt.rx_power_sigma.db_per_sigma = x;
+      if (a == "--pw-ref") opt.rx_power_sigma.ref_dbm = x;
+      if (a == "--pw-max") opt.rx_power_sigma.max_scale = x;
     } else if (a == "--bias") {
       const std::string v = argv[++i];
       if (v == "calib") {
@@ -249,6 +278,7 @@ int cmd_uwb_rcv(int argc, char** argv) {
 int cmd_eval_uwb_rcv(int argc, char** argv) {
   std::string data_dir = "../shared/data/rcv_uwb";
   UwbRunOptions base = default_uwb_rcv_options();
+  bool limit = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -256,6 +286,8 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
       return 0;
     } else if (a == "--source" && i + 1 < argc) {
       if (!parse_source(argv[++i], base)) return 2;
+    } else if (a == "--limit") {
+      limit = true;
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "eval-uwb-rcv: unknown option '%s'\n\n%s", a.c_str(), kEvalHelp);
       return 2;
@@ -265,7 +297,7 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
   }
   std::printf("eval-uwb-rcv %s (source %s; settings chosen on sequence1, sequences 2-3 held out)\n",
               data_dir.c_str(), base.source_name.c_str());
-  std::printf("%-10s %-7s %5s %6s %6s %6s %6s %6s %7s %5s %5s %5s %6s\n", "sequence", "filter",
+  std::printf("%-10s %-8s %5s %6s %6s %6s %6s %6s %7s %5s %5s %5s %6s\n", "sequence", "filter",
               "rows", "x", "y", "z", "horiz", "3D", "maxhor", "rej", "dwt", ">1m", ">1mfw");
   bool all_ok = true;
   for (int k = 1; k <= 3; ++k) {
@@ -276,14 +308,34 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
       std::fprintf(stderr, "eval-uwb-rcv: %s\n", err.c_str());
       return 1;
     }
-    for (int variant = 0; variant < 3; ++variant) {
-      UwbRunOptions opt = base;
-      opt.filter = variant == 2 ? UwbFilterKind::kPaper : UwbFilterKind::kRobust;
-      if (variant == 1) opt.bias = UwbBiasMode::kCalibrate;
-      const char* name = variant == 0 ? "robust" : (variant == 1 ? "rob-cal" : "paper");
-      const UwbRunResult res = run_uwb_rcv(seq, opt);
+    struct Variant {
+      const char* name;
+      UwbRunOptions opt;
+    };
+    std::vector<Variant> variants;
+    variants.push_back({"robust", base});
+    variants.push_back({"rob-flat", base});
+    variants.back().opt.rx_power_sigma.db_per_sigma = 0.0;  // one sigma for every range
+    variants.push_back({"rob-cal", base});
+    variants.back().opt.bias = UwbBiasMode::kCalibrate;
+    variants.push_back({"paper", base});
+    variants.back().opt.filter = UwbFilterKind::kPaper;
+    if (limit) {
+      static const char* const kNames[] = {"orac-1s", "orac-2s", "orac-4s", "orac-8s"};
+      static const double kWindows[] = {1.0, 2.0, 4.0, 8.0};
+      for (int w = 0; w < 4; ++w) {
+        variants.push_back({kNames[w], base});
+        variants.back().opt.oracle_bias_window_s = kWindows[w];
+      }
+    }
+    for (Variant& v : variants) {
+      const char* name = v.name;
+      // A fresh virtual radio for every run: its clocks and sequence numbers carry state, and
+      // each variant must see the same ranges as `uwb-rcv` alone would.
+      if (v.opt.source_name == "ds-twr" && !parse_source("ds-twr", v.opt)) return 1;
+      const UwbRunResult res = run_uwb_rcv(seq, v.opt);
       const UwbRunStats& s = res.stats;
-      std::printf("%-10s %-7s %5d %6.3f %6.3f %6.3f %6.3f %6.3f %7.3f %5d %5d %5d %6d%s\n",
+      std::printf("%-10s %-8s %5d %6.3f %6.3f %6.3f %6.3f %6.3f %7.3f %5d %5d %5d %6d%s\n",
                   ("sequence" + std::to_string(k)).c_str(), name, s.n_eval, s.rmse_x, s.rmse_y,
                   s.rmse_z, s.rmse_h, s.rmse_3d, s.max_h_err, s.rejected, s.downweighted, s.off_1m,
                   s.off_1m_full_weight, s.finite ? "" : " NON-FINITE");
@@ -291,11 +343,14 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
     }
   }
   std::printf(
-      "RMSE in m over the rows after the first 15 s. robust: the robust filter, one bias 0.25 m;\n"
-      "rob-cal: the same with per-anchor biases from the first 15 s and the reference; paper:\n"
-      "eq. 22-26, no bias, no gate. rej = ranges gated out, dwt = used down-weighted, >1m = "
-      "ranges\n"
-      "more than 1 m off the truth (after bias), >1mfw = of these used at full weight.\n");
+      "RMSE in m over the rows after the first 15 s. robust: the robust filter, one bias 0.25 m,\n"
+      "range sigma scaled by RX power; rob-flat: the same with one sigma for all ranges; rob-cal:\n"
+      "per-anchor biases from the first 15 s and the reference; paper: eq. 22-26, no bias, no\n"
+      "gate. rej = ranges gated out, dwt = used down-weighted, >1m = ranges more than 1 m off\n"
+      "the truth (after bias), >1mfw = of these used at full weight.%s\n",
+      limit ? "\norac-Ns (ORACLE, analysis only): robust with each range corrected by its anchor's"
+              " true\nerror averaged over a centred N s window."
+            : "");
   return all_ok ? 0 : 1;
 }
 

@@ -59,6 +59,32 @@ std::vector<double> estimate_bias(const RcvSequence& seq, const UwbRunOptions& o
   return bias;
 }
 
+/// Per range: its anchor's true range error (range - |p_ref - a|, ranges > 1 m off left out)
+/// averaged over the centred window [t - w/2, t + w/2]. Empty when w <= 0.
+std::vector<double> oracle_error(const RcvSequence& seq, double window_s) {
+  std::vector<double> out;
+  if (!(window_s > 0.0)) return out;
+  const size_t n = seq.ranges.size();
+  std::vector<double> err(n);
+  for (size_t i = 0; i < n; ++i) {
+    const RcvRange& r = seq.ranges[i];
+    err[i] = r.range_m - (r.p_ref_m - seq.anchors_m[static_cast<size_t>(r.anchor)]).norm();
+  }
+  out.assign(n, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    double sum = 0.0;
+    int m = 0;
+    for (size_t j = 0; j < n; ++j) {
+      if (seq.ranges[j].anchor != seq.ranges[i].anchor || !(std::abs(err[j]) <= 1.0)) continue;
+      if (std::abs(seq.ranges[j].t_s - seq.ranges[i].t_s) > 0.5 * window_s) continue;
+      sum += err[j];
+      ++m;
+    }
+    out[i] = m > 0 ? sum / m : 0.0;
+  }
+  return out;
+}
+
 void evaluate(const RcvSequence& seq, const UwbRunOptions& opt, UwbRunResult& res) {
   UwbRunStats& s = res.stats;
   double sx = 0, sy = 0, sz = 0;
@@ -123,8 +149,11 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
   std::vector<double> round_err(static_cast<size_t>(n), 0.0);
   bool have[kernels::kUwbMaxAnchors] = {};
 
+  const std::vector<double> oracle = oracle_error(seq, o.oracle_bias_window_s);
+
   double t_prev = seq.ranges.front().t_s;
-  for (const RcvRange& r : seq.ranges) {
+  for (size_t ri = 0; ri < seq.ranges.size(); ++ri) {
+    const RcvRange& r = seq.ranges[ri];
     double range = r.range_m;
     if (o.source && !o.source(r, range)) {
       ++st.source_gaps;
@@ -133,11 +162,13 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
     st.source_max_diff_m = std::max(st.source_max_diff_m, std::abs(range - r.range_m));
     ++st.ranges;
     const size_t k = static_cast<size_t>(r.anchor);
+    if (!oracle.empty()) range -= oracle[ri] - bias[k];  // analysis only (the reference)
     const double truth_err = range - bias[k] - (r.p_ref_m - seq.anchors_m[k]).norm();
     if (o.filter == UwbFilterKind::kRobust) {
       const double dt = std::max(0.0, r.t_s - t_prev);
       t_prev = r.t_s;
-      const UwbUpdateDiag<double> d = robust.step(dt, r.anchor, range);
+      const double scale = kernels::uwb_sigma_scale_from_rx_power(r.rx_power_dbm, o.rx_power_sigma);
+      const UwbUpdateDiag<double> d = robust.step(dt, r.anchor, range, scale);
       count(d, truth_err, st);
       res.diag.push_back({r.t_s, r.anchor, range, truth_err, d});
       if (d.status == UwbUpdateStatus::kApplied) res.rows.push_back({r.t_s, robust.position()});

@@ -37,6 +37,14 @@ struct UwbRunOptions {
   /// near-coplanar / collinear anchors.
   bool start_hint = true;
   kernels::UwbRobustParams<double> robust{};
+  /// Robust filter: range sigma scaled by the RX power of the range (the DW1000's estimate that
+  /// came with it, the file's Rxpower column): sigma x clamp(1 + (-70 dBm - P) / 8 dB, 0.7, 3).
+  /// 8 dB: the best of 4-32 on sequence 1 (flat from 6 to 12); ref and clamps not tuned.
+  kernels::UwbRxPowerSigmaParams<double> rx_power_sigma{-70.0, 8.0, 0.7, 3.0};
+  /// ANALYSIS ONLY (an oracle, uses the reference): > 0 corrects every range by its anchor's
+  /// true range error averaged over a centred window of this length [s], before the filter. Shows
+  /// how fast the range error would have to be tracked to reach a given accuracy. 0 = off.
+  double oracle_bias_window_s = 0.0;
   kernels::UwbPaperParams<double> paper{};
   /// The reference is interpolated only between poses at most this far apart [s].
   double ref_max_gap_s = 0.05;

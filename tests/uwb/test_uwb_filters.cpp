@@ -71,11 +71,12 @@ bk::UwbRobustEkf<T> make_robust(bk::UwbMotionModel model) {
   return f;
 }
 
-void expect_healthy(const Eigen::Matrix<double, 6, 6>& P, const Eigen::Matrix<double, 6, 1>& x) {
+template <int N>
+void expect_healthy(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, N, 1>& x) {
   ASSERT_TRUE(P.allFinite());
   ASSERT_TRUE(x.allFinite());
   EXPECT_LT((P - P.transpose()).norm(), 1e-12 * (1 + P.norm()));
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(P);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(P);
   EXPECT_GE(es.eigenvalues().minCoeff(), -1e-12);
 }
 
@@ -260,9 +261,10 @@ TEST(UwbPaperEkf, FixedPointFollowsDoubleWithinFiveCentimetres) {
 }
 
 // Real data, sequence 1 (the sequence the settings were chosen on). The target of 0.12 m
-// horizontal is NOT met there (0.21 m; the ranges' pose-dependent bias limits any constant-bias
-// filter, see host-sim/uwb/README.md): this guards against regressions beyond 0.25 m and
-// checks the hard requirements (finite, no range > 1 m off at full weight).
+// horizontal is NOT met there (0.19 m; the ranges' pose-dependent bias limits any filter that does
+// not know it to within its 2 s average, see host-sim/uwb/README.md): this guards against
+// regressions beyond 0.21 m and checks the hard requirements (finite, no range > 1 m off at full
+// weight).
 TEST(UwbRcv, RobustFilterOnSequence1) {
   const std::string dir = std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence1";
   hs::RcvSequence seq;
@@ -272,7 +274,7 @@ TEST(UwbRcv, RobustFilterOnSequence1) {
   const hs::UwbRunStats& s = res.stats;
   EXPECT_TRUE(s.finite);
   EXPECT_GT(s.n_eval, 2000);
-  EXPECT_LT(s.rmse_h, 0.25);
+  EXPECT_LT(s.rmse_h, 0.21);
   EXPECT_GT(s.off_1m, 0);
   EXPECT_EQ(s.off_1m_full_weight, 0);
   EXPECT_GT(s.rejected, 0);

@@ -8,8 +8,13 @@
 // no gating. Q and R are not given by the paper; the defaults below are ours.
 //
 // UwbRobustEkf: what real ranges need.
-//   - state [p (3), v (3)], random-walk (v held at 0) or constant-velocity model, predicted to each
-//     range's own time (one scalar update per range, at its timestamp);
+//   - state [p (3), v (3), db (kUwbMaxAnchors)], random-walk (v held at 0) or constant-velocity
+//     model, predicted to each range's own time (one scalar update per range, at its timestamp);
+//   - optional per-anchor bias states db: the deviation of each anchor's range bias from its
+//     calibration value, a first-order Gauss-Markov process (steady-state sigma bias_sigma_m,
+//     correlation time bias_tau_s) with a zero-mean prior, so the four ranges of a round (one
+//     more than the position needs) and the motion model make slow bias changes observable; off
+//     (bias_sigma_m = 0) the bias block stays exactly zero;
 //   - initialisation and re-initialisation by multilateration (uwb_multilateration.hpp) from the
 //     latest range of every anchor, once all are younger than init_window_s and fit within
 //     init_max_rms_m; re-initialisation after a gap longer than max_gap_s without an accepted range
@@ -41,6 +46,8 @@ namespace bracelet::kernels {
 
 /// Most anchors a filter holds.
 inline constexpr int kUwbMaxAnchors = 8;
+/// Robust filter state size: position (3), velocity (3), one range-bias deviation per anchor.
+inline constexpr int kUwbRobustStates = 6 + kUwbMaxAnchors;
 
 // ---- The paper's filter (eq. 22-26)
 // ---------------------------------------------------------------
@@ -135,6 +142,13 @@ class UwbPaperEkf {
 // ---- The robust filter
 // ----------------------------------------------------------------------------
 
+/// Range-bias states of the robust filter (deviations from the calibration biases).
+enum class UwbBiasStates : std::uint8_t {
+  kNone,       ///< the calibration biases as given
+  kCommon,     ///< one deviation shared by every link (the tag's own antenna delay drifting)
+  kPerAnchor,  ///< one per anchor; only the zero-mean prior makes them observable (see below)
+};
+
 enum class UwbMotionModel : std::uint8_t {
   kRandomWalk,        ///< p_k = p_{k-1} + w, velocity held at zero
   kConstantVelocity,  ///< white-noise acceleration
@@ -188,14 +202,26 @@ struct UwbRobustParams {
   /// then reflected through that plane (the mirror solution fits the ranges as well) instead of
   /// being clamped [m].
   T coplanar_tol_m = T(0.1);
+  /// Bias states (see the file comment). kCommon: observable whenever four or more anchors fix
+  /// the position in 3D (as a GNSS clock offset). kPerAnchor: NOT observable from the ranges -
+  /// per-anchor offsets b_i = u_i . dp mimic any position shift dp (u_i the lines of sight) - so
+  /// only the zero-mean prior bias_sigma_m and the change of geometry with motion constrain them.
+  UwbBiasStates bias_states = UwbBiasStates::kNone;
+  /// Steady-state sigma of a bias deviation [m] (0 = no bias states) and its correlation time
+  /// [s]. The Gauss-Markov transition exp(-dt / tau) is taken to first order, 1 - dt / tau (dt of
+  /// a range, ~0.05 s, against tau of seconds), with Q = sigma^2 (1 - phi^2) so that the variance
+  /// stays at sigma^2.
+  T bias_sigma_m = T(0.1);
+  T bias_tau_s = T(5);
   /// Multilateration and the plausible-side / height band rules (see uwb_multilateration.hpp).
   UwbMultilatParams<T> multilat{};
 };
 
 template <typename T>
 struct UwbRobustState {
-  VecN<T, 6> x = VecN<T, 6>::Zero();  ///< [p_nav_m (3), v_nav_m_s (3)]
-  MatN<T, 6> P = MatN<T, 6>::Identity();
+  /// [p_nav_m (3), v_nav_m_s (3), db_m (kUwbMaxAnchors): bias deviation from calibration]
+  VecN<T, kUwbRobustStates> x = VecN<T, kUwbRobustStates>::Zero();
+  MatN<T, kUwbRobustStates> P = MatN<T, kUwbRobustStates>::Zero();
   bool initialised = false;
   bool ever_initialised = false;
   T since_accept_s = T(0);        ///< time since the last applied range [s]
@@ -215,6 +241,7 @@ class UwbRobustEkf {
  public:
   using Params = UwbRobustParams<T>;
   using State = UwbRobustState<T>;
+  static constexpr int kN = kUwbRobustStates;
 
   explicit UwbRobustEkf(const Params& params = Params{}) : params_(params) {}
 
@@ -247,10 +274,13 @@ class UwbRobustEkf {
   void reset() { state_ = State{}; }
 
   /// Advances by dt_s (time since the previous range, >= 0) and processes range_m from anchor k.
-  UwbUpdateDiag<T> step(T dt_s, int k, T range_m) {
+  /// sigma_scale (> 0) multiplies range_sigma_m for this range (a per-range quality, e.g.
+  /// uwb_sigma_scale_from_rx_power() in uwb_range_model.hpp); 1 = the nominal sigma.
+  UwbUpdateDiag<T> step(T dt_s, int k, T range_m, T sigma_scale = T(1)) {
     UwbUpdateDiag<T> d;
     d.rejected = true;
-    if (k < 0 || k >= n_anchors_ || !is_finite(dt_s) || dt_s < T(0) || !is_finite(range_m)) {
+    if (k < 0 || k >= n_anchors_ || !is_finite(dt_s) || dt_s < T(0) || !is_finite(range_m) ||
+        !is_finite(sigma_scale) || !(sigma_scale > T(0))) {
       d.status = UwbUpdateStatus::kInvalidModel;
       return d;
     }
@@ -272,15 +302,21 @@ class UwbRobustEkf {
       return d;
     }
 
-    const UwbRangePrediction<T> m =
-        predict_range(position(), anchors_[k], params_.range_sigma_m, params_.min_distance_m);
+    const UwbRangePrediction<T> m = predict_range(
+        position(), anchors_[k], params_.range_sigma_m * sigma_scale, params_.min_distance_m);
     if (!m.valid) {
       d.status = UwbUpdateStatus::kInvalidModel;
       return d;
     }
-    RowN<T, 6> h = RowN<T, 6>::Zero();
+    RowN<T, kN> h = RowN<T, kN>::Zero();
     h.template head<3>() = m.H_range_p;
-    const T y = range_m - m.range_m;
+    T predicted = m.range_m;
+    if (bias_states()) {
+      const int j = bias_index(k);
+      h(j) = T(1);  // z = |p - a| + b_calib + db
+      predicted += state_.x(j);
+    }
+    const T y = range_m - predicted;
     const T s = (h * state_.P * h.transpose())(0) + m.variance_m2;
     gate_and_weight(y, s, params_.gate_chi2, params_.huber_k, params_.max_innovation_m, d);
     if (d.rejected) {
@@ -293,7 +329,7 @@ class UwbRobustEkf {
       return d;
     }
     state_.rejections_in_row[k] = 0;
-    d.status = joseph_update<T, 6>(state_.x, state_.P, h, y, m.variance_m2 / d.weight);
+    d.status = joseph_update<T, kN>(state_.x, state_.P, h, y, m.variance_m2 / d.weight);
     d.rejected = d.status != UwbUpdateStatus::kApplied;
     if (!d.rejected) {
       state_.consecutive_rejections = 0;
@@ -304,34 +340,59 @@ class UwbRobustEkf {
     return d;
   }
 
-  /// Time update by dt_s (CV: F = [I dt I; 0 I], white-noise acceleration; RW: P_pp += q dt).
+  /// Time update by dt_s (CV: F = [I dt I; 0 I], white-noise acceleration; RW: P_pp += q dt;
+  /// bias states: first-order Gauss-Markov, see UwbRobustParams::bias_sigma_m).
   void predict(T dt_s) {
+    MatN<T, kN> F = MatN<T, kN>::Identity();
+    MatN<T, kN> Q = MatN<T, kN>::Zero();
     if (params_.motion == UwbMotionModel::kConstantVelocity) {
-      MatN<T, 6> F = MatN<T, 6>::Identity();
       F.template block<3, 3>(0, 3) = Mat3<T>::Identity() * dt_s;
-      state_.x = F * state_.x;
       const T q = params_.acc_psd_m2_s3;
       const T dt2 = dt_s * dt_s;
-      MatN<T, 6> Q = MatN<T, 6>::Zero();
       Q.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (q * dt2 * dt_s / T(3));
       Q.template block<3, 3>(0, 3) = Mat3<T>::Identity() * (q * dt2 / T(2));
       Q.template block<3, 3>(3, 0) = Mat3<T>::Identity() * (q * dt2 / T(2));
       Q.template block<3, 3>(3, 3) = Mat3<T>::Identity() * (q * dt_s);
-      state_.P = F * state_.P * F.transpose() + Q;
     } else {
-      state_.P.template block<3, 3>(0, 0) += Mat3<T>::Identity() * (params_.pos_psd_m2_s * dt_s);
+      Q.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (params_.pos_psd_m2_s * dt_s);
     }
+    if (bias_states()) {
+      T phi = T(1) - dt_s / params_.bias_tau_s;
+      if (phi < T(0)) phi = T(0);
+      const T sb = params_.bias_sigma_m;
+      const T qb = sb * sb * (T(1) - phi * phi);
+      for (int i = 0; i < bias_count(); ++i) {
+        F(6 + i, 6 + i) = phi;
+        Q(6 + i, 6 + i) = qb;
+      }
+    }
+    state_.x = F * state_.x;
+    state_.P = F * state_.P * F.transpose() + Q;
     state_.P = symmetric(state_.P);
   }
 
   /// (M + M^T) / 2 through a temporary (assigning it to M directly would alias).
-  static MatN<T, 6> symmetric(const MatN<T, 6>& m) {
-    const MatN<T, 6> t = m.transpose();
+  static MatN<T, kN> symmetric(const MatN<T, kN>& m) {
+    const MatN<T, kN> t = m.transpose();
     return (m + t) * T(0.5);
   }
 
+  /// Whether the filter carries bias states (a kind chosen, bias_sigma_m and bias_tau_s > 0).
+  bool bias_states() const {
+    return params_.bias_states != UwbBiasStates::kNone && params_.bias_sigma_m > T(0) &&
+           params_.bias_tau_s > T(0);
+  }
+  /// How many bias states are in use (0, 1 or the number of anchors).
+  int bias_count() const {
+    if (!bias_states()) return 0;
+    return params_.bias_states == UwbBiasStates::kCommon ? 1 : n_anchors_;
+  }
+  /// The state index of anchor k's bias deviation.
+  int bias_index(int k) const { return params_.bias_states == UwbBiasStates::kCommon ? 6 : 6 + k; }
   Vec3<T> position() const { return state_.x.template head<3>(); }
-  Vec3<T> velocity() const { return state_.x.template tail<3>(); }
+  Vec3<T> velocity() const { return state_.x.template segment<3>(3); }
+  /// Anchor k's current bias deviation from its calibration value [m] (0 without bias states).
+  T bias_deviation_m(int k) const { return bias_states() ? state_.x(bias_index(k)) : T(0); }
   bool initialised() const { return state_.initialised; }
   const State& state() const { return state_; }
   State& state() { return state_; }
@@ -362,6 +423,10 @@ class UwbRobustEkf {
     state_.P.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (ps * ps);
     if (params_.motion == UwbMotionModel::kConstantVelocity) {
       state_.P.template block<3, 3>(3, 3) = Mat3<T>::Identity() * (vs * vs);
+    }
+    if (bias_states()) {
+      const T sb = params_.bias_sigma_m;
+      for (int i = 0; i < bias_count(); ++i) state_.P(6 + i, 6 + i) = sb * sb;  // zero-mean prior
     }
     state_.initialised = true;
     state_.ever_initialised = true;
@@ -433,11 +498,11 @@ class UwbRobustEkf {
     }
     state_.since_height_prior_s = T(0);
     const Vec3<T> up = params_.multilat.up_nav;
-    RowN<T, 6> h = RowN<T, 6>::Zero();
+    RowN<T, kN> h = RowN<T, kN>::Zero();
     h.template head<3>() = up.transpose();
     const T y = up.dot(centroid_) - up.dot(position());
-    joseph_update<T, 6>(state_.x, state_.P, h, y,
-                        params_.height_prior_sigma_m * params_.height_prior_sigma_m);
+    joseph_update<T, kN>(state_.x, state_.P, h, y,
+                         params_.height_prior_sigma_m * params_.height_prior_sigma_m);
   }
 
   /// Keeps the position in the plausible height band (degenerate-geometry guard): with coplanar
@@ -455,11 +520,11 @@ class UwbRobustEkf {
       const Vec3<T> p_m = centroid_ + m * Vec3<T>(position() - centroid_);
       const T hm = up.dot(p_m);
       if (hm >= params_.multilat.height_min_m && hm <= params_.multilat.height_max_m) {
-        MatN<T, 6> mm = MatN<T, 6>::Zero();
+        MatN<T, kN> mm = MatN<T, kN>::Identity();  // the bias states are not mirrored
         mm.template block<3, 3>(0, 0) = m;
         mm.template block<3, 3>(3, 3) = m;
         state_.x.template head<3>() = p_m;
-        state_.x.template tail<3>() = m * velocity();
+        state_.x.template segment<3>(3) = m * velocity();
         state_.P = mm * state_.P * mm.transpose();
         state_.P = symmetric(state_.P);
         ++state_.reflections;
@@ -469,7 +534,7 @@ class UwbRobustEkf {
     state_.x.template head<3>() += up * (target - hgt);
     const T vu = up.dot(velocity());
     if ((target > hgt && vu < T(0)) || (target < hgt && vu > T(0))) {
-      state_.x.template tail<3>() -= up * vu;
+      state_.x.template segment<3>(3) -= up * vu;
     }
   }
 

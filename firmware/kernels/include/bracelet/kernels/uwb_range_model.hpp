@@ -49,4 +49,27 @@ inline UwbRangePrediction<T> predict_range(const Vec3<T>& p_nav_m, const UwbAnch
   return out;
 }
 
+/// Received-power dependence of the range noise (a per-range sigma): weak links are noisier.
+/// scale = 1 + (ref_dbm - rx_power_dbm) / db_per_sigma, clamped to [min_scale, max_scale]; the
+/// filter then uses sigma * scale. Linear in dB (no exp: fixed point friendly). db_per_sigma <= 0
+/// turns it off (scale 1). On rcv_uwb the range spread about each anchor's mean grows from
+/// ~0.04-0.11 m at -68 dBm to ~0.10-0.19 m at -84 dBm in all three sequences
+/// (host-sim/uwb/README.md).
+template <typename T>
+struct UwbRxPowerSigmaParams {
+  T ref_dbm = T(-70);     ///< power at which the scale is 1 [dBm]
+  T db_per_sigma = T(0);  ///< dB of power loss per +1 of scale [dB]; <= 0: off
+  T min_scale = T(0.7);   ///< [-]
+  T max_scale = T(3);     ///< [-]
+};
+
+template <typename T>
+inline T uwb_sigma_scale_from_rx_power(T rx_power_dbm, const UwbRxPowerSigmaParams<T>& p) {
+  if (!(p.db_per_sigma > T(0)) || !is_finite(rx_power_dbm)) return T(1);
+  T s = T(1) + (p.ref_dbm - rx_power_dbm) / p.db_per_sigma;
+  if (s < p.min_scale) s = p.min_scale;
+  if (s > p.max_scale) s = p.max_scale;
+  return s;
+}
+
 }  // namespace bracelet::kernels
