@@ -309,8 +309,9 @@ bool RadioSim::run_until_irq(std::size_t node, double t_max_s) {
 
 bool RadioSim::run_round(dw1000::RangingRound& out, double timeout_s) {
   if (params_.tag_firmware_external) {
-    throw std::logic_error("radio sim: run_round() with tag_firmware_external (the tag's role "
-                           "runs outside the simulator)");
+    throw std::logic_error(
+        "radio sim: run_round() with tag_firmware_external (the tag's role "
+        "runs outside the simulator)");
   }
   dw1000::TwrTag& t = tag();
   dispatching_ = true;

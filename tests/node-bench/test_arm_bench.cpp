@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -395,6 +396,21 @@ TEST(ArmBench, ModelErrorsBecomeBusErrorsAndAreListed) {
   EXPECT_EQ(bench.gpio().wait_edge(0, hal::Edge::kRising, 100, t), hal::Status::kBusError);
   EXPECT_EQ(bench.gpio().wait_edge(2, hal::Edge::kFalling, 100, t), hal::Status::kInvalidArg);
   EXPECT_EQ(bench.errors().size(), 7u);
+}
+
+TEST(ArmBench, RadioWithAnExternalTagDoesNotRunTheTag) {
+  const Recording rec = tiny(20);
+  ArmBench bench(rec);
+  radio::RadioSim& sim = bench.radio(kUnitUa);
+  dw1000::RangingRound r;
+  EXPECT_THROW(sim.run_round(r), std::logic_error);
+  // The tag chip was never initialised by the simulator (the node's driver does it) and its line
+  // stays low: run_until_irq runs to the end and says so.
+  const double t_end = sim.now() + 0.01;
+  EXPECT_FALSE(sim.run_until_irq(0, t_end));
+  EXPECT_EQ(sim.now(), t_end);
+  EXPECT_EQ(bench.tag_chip(kUnitUa).frames_sent(), 0u);
+  EXPECT_EQ(sim.tag().counters().rounds, 0u);
 }
 
 TEST(ArmBench, BadRecordingsAreRejectedWithTheRow) {
