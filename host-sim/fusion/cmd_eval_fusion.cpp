@@ -76,7 +76,9 @@ bool set_param(kernels::ArmFusionParams<double>& p, const std::string& kv, std::
                         {"mag_huber", &p.mag_huber_k},
                         {"acc_gate", &p.acc_gate_chi2},
                         {"mag_innov_tau", &p.mag_innov_tau_s},
-                        {"mag_innov_tol", &p.mag_innov_tol_rad}};
+                        {"mag_innov_tol", &p.mag_innov_tol_rad},
+                        {"gyr_scale0", &p.gyr_scale0_sigma},
+                        {"gyr_scale_rw", &p.gyr_scale_rw_rt_s}};
   for (const Knob& k : knobs) {
     if (name == k.name) {
       *k.value = v;
@@ -84,13 +86,14 @@ bool set_param(kernels::ArmFusionParams<double>& p, const std::string& kv, std::
     }
   }
   if (name == "range_bias" || name == "acc_kin" || name == "mag" || name == "elbow" ||
-      name == "acc_bias" || name == "mag_bias") {
-    bool& b = name == "range_bias" ? p.estimate_range_bias
-              : name == "acc_kin"  ? p.acc_compensate_kinematics
-              : name == "mag"      ? p.use_magnetometer
-              : name == "acc_bias" ? p.estimate_acc_bias
-              : name == "mag_bias" ? p.estimate_mag_bias
-                                   : p.use_elbow_constraint;
+      name == "acc_bias" || name == "mag_bias" || name == "gyr_scale") {
+    bool& b = name == "range_bias"  ? p.estimate_range_bias
+              : name == "acc_kin"   ? p.acc_compensate_kinematics
+              : name == "mag"       ? p.use_magnetometer
+              : name == "acc_bias"  ? p.estimate_acc_bias
+              : name == "mag_bias"  ? p.estimate_mag_bias
+              : name == "gyr_scale" ? p.estimate_gyr_scale
+                                    : p.use_elbow_constraint;
     b = v != 0;
     return true;
   }

@@ -37,6 +37,8 @@ Nom random_state(std::mt19937& rng) {
   x.bm_fa_uT = 2.0 * V3(n(rng), n(rng), n(rng));
   x.shoulder_nav_m = V3(1.5, 1.5, 1.4) + 0.05 * V3(n(rng), n(rng), n(rng));
   for (int i = 0; i < 8; ++i) x.range_bias_m(i) = 0.03 * n(rng);
+  x.k_ua = 0.01 * V3(n(rng), n(rng), n(rng));
+  x.k_fa = 0.01 * V3(n(rng), n(rng), n(rng));
   return x;
 }
 
@@ -202,6 +204,50 @@ TEST(ArmFusionModels, ElbowConstraintHoldsForHingeAndPronationOnly) {
   // A bend about the upper arm's y axis (varus/valgus), which the elbow cannot do, is seen.
   x.q_nav_fa = k::quat_mul(q_ua, axis_angle(V3::UnitY(), 0.2));
   EXPECT_NEAR(k::fusion_elbow_model(x, 1.0).predicted, std::sin(0.2), 1e-12);
+}
+
+// Propagation: F = I + G with d dth / d db = -C dt and d dth / d dk = -C diag(w - b) dt, against
+// central differences of one propagation through boxplus/boxminus. The blocks are taken at the
+// start orientation (first order), so they differ from the exact ones by O(|w| dt) relative:
+// 2e-4 absolute at |w| <= 2 rad/s and dt = 0.01 s, against entries of 1e-2 (a missing or wrong-sign
+// block fails by 50x).
+TEST(ArmFusionModels, PropagationTransitionMatchesFiniteDifferences) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  const k::ArmParams<double> arm{};
+  const k::ArmFusionParams<double> prm{};
+  for (int t = 0; t < 6; ++t) {
+    const Nom x = random_state(rng);
+    const V3 g_ua = V3(n(rng), n(rng), n(rng)).normalized() * 2.0;
+    const V3 g_fa = V3(n(rng), n(rng), n(rng)).normalized() * 1.5;
+    auto step = [&](const Nom& x0, k::ArmFusionTransition<double>* F) {
+      k::ArmFusion<double> f(arm, prm);
+      f.state().x = x0;
+      f.state().gyr_prev_ua_rad_s = g_ua;
+      f.state().gyr_prev_fa_rad_s = g_fa;
+      f.state().has_prev_gyr = true;
+      f.propagate(g_ua, g_fa, F);
+      return f.state().x;
+    };
+    k::ArmFusionTransition<double> F;
+    const Nom x1 = step(x, &F);
+    k::FusionMat<double> Fa = k::FusionMat<double>::Identity();
+    Fa.block<3, 3>(I::kAttUa, I::kBiasUa) = F.F_att_bias_ua;
+    Fa.block<3, 3>(I::kAttFa, I::kBiasFa) = F.F_att_bias_fa;
+    Fa.block<3, 3>(I::kAttUa, I::kGyrScaleUa) = F.F_att_scale_ua;
+    Fa.block<3, 3>(I::kAttFa, I::kGyrScaleFa) = F.F_att_scale_fa;
+    EXPECT_GT(F.F_att_scale_ua.norm(), 1e-2);
+    const double eps = 1e-6;
+    for (int i = 0; i < k::kArmFusionN; ++i) {
+      k::FusionVec<double> d = k::FusionVec<double>::Zero();
+      d(i) = eps;
+      const k::FusionVec<double> col =
+          (k::fusion_boxminus(step(k::fusion_boxplus(x, d), nullptr), x1) -
+           k::fusion_boxminus(step(k::fusion_boxplus(x, k::FusionVec<double>(-d)), nullptr), x1)) /
+          (2 * eps);
+      for (int r = 0; r < k::kArmFusionN; ++r) EXPECT_NEAR(col(r), Fa(r, i), 2e-4) << r << "," << i;
+    }
+  }
 }
 
 TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {

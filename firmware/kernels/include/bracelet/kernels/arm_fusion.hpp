@@ -14,18 +14,23 @@
 //   accelerometer biases ba_ua, ba_fa (body, m/s^2), magnetometer hard-iron residuals bm_ua, bm_fa
 //   (body, uT), shoulder position s (nav, m), and per tag and anchor a range bias c (m; residual
 //   antenna delay: the simulator has 3 cm per tag and anchor, real DW1000 links 0.2-0.3 m before
-//   calibration). Error state (35): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
-//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8)]. Why the sensor biases: a 20 mg
-//   accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg heading error, i.e.
-//   1-2 cm at the wrist, the largest errors left once UWB holds the chain; both are body-fixed, so
+//   calibration), and per unit the gyro scale-factor errors k (diagonal, w_meas = (1 + k) w + b).
+//   Error state (41): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
+//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8), dk_ua, dk_fa]. Why the sensor biases: a 20
+//   mg accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg heading error, i.e.
+//   1-2 cm at the wrist, the largest errors left once UWB holds the chain; all are body-fixed, so
 //   as the arm turns they become visible to the ranges (host-sim/fusion/README.md: the `paper`
-//   profile with and without them). A nav-frame attitude
+//   profile with and without them). Why the gyro scale: the MPU9250's 1 % sensitivity error is
+//   a deterministic error of the motion (0.7 deg at the top of every 70 deg raise, same sign
+//   each time); treated as angle random walk it biased the upper-arm inclination while raised
+//   (host-sim/fusion/README.md, "Why the upper-arm z of motion 1"). A nav-frame attitude
 //   error makes the tilt measurement act on dth_x, dth_y and the magnetometer on dth_z only.
 //   Segment and lever-arm lengths are not states: they are measured once (arm.json) to a few mm,
 //   and as states they would be nearly unobservable from 5 cm ranges.
-// Propagation (100 Hz): q <- q (x) Exp((w - b) dt) with the mid-point rate of two gyro samples;
-//   dth' = dth - C(q) db dt (F = I + two 3x3 blocks, applied to P block-wise, O(N^2));
-//   Q: angle random walk (gyro noise plus what the model lacks: 1 % scale and cross-axis errors),
+// Propagation (100 Hz): q <- q (x) Exp((w - b) o (1 - k) dt) with the mid-point rate of two gyro
+//   samples; dth' = dth - C(q) (db + diag(w - b) dk) dt (F = I + four 3x3 blocks, applied to P
+//   block-wise, O(N^2)); Q: angle random walk (gyro noise plus what the model lacks: the
+//   cross-axis errors), scale random walk (tiny),
 //   bias random walk, shoulder random walk (sway, slow), range-bias random walk (tiny).
 // Measurements, each a scalar update through arm_fusion_update() (Joseph form, see below):
 //   - Ranges, tightly coupled: r = |tag(s, q_ua, q_fa) - anchor| + c (uwb_range_model.hpp's
@@ -51,16 +56,16 @@
 //     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error).
 // Update. One shared scalar update for all of the above: Joseph form evaluated as products with a
 //   sparse h, (I - k h) P (I - k h)^T + k r k^T, in O(N^2) instead of uwb_update.hpp's O(N^3)
-//   joseph_update (35 states, ~10 updates per tick), then symmetrised, finiteness- and
+//   joseph_update (41 states, ~10 updates per tick), then symmetrised, finiteness- and
 //   sign-checked, rolled back on a fault; equality with joseph_update is tested. The error is
 //   injected into the nominal state after every scalar update (so the next is linearised at the
 //   corrected state).
 // Fixed point. The class compiles and runs for fx::fixed_t (kernels_check_fusion.cpp,
-//   tests/arm_fusion): the per-tick variances of the gyro-bias, shoulder and range-bias random
-//   walks (4e-12, 4e-10, 1e-10) are below Q11.20's 9.5e-7 resolution and round to zero (those
-//   states become constants), the attitude noise is one LSB per tick. On the test's 20 s
-//   synthetic motion it tracks within a millimetre of double; it has not been evaluated on the
-//   one-minute simulated trials. Double and float are the evaluated scalars.
+//   tests/arm_fusion): the per-tick variances of the gyro-bias, shoulder, range-bias and
+//   gyro-scale random walks (4e-12, 4e-10, 1e-10, 1e-12) are below Q11.20's 9.5e-7 resolution and
+//   round to zero (those states become constants), the attitude noise is one LSB per tick. On the
+//   test's 20 s synthetic motion it tracks within a millimetre of double; it has not been evaluated
+//   on the one-minute simulated trials. Double and float are the evaluated scalars.
 // Smoother. arm_fusion_rts() (arm_fusion_smoother.hpp) runs Rauch-Tung-Striebel backwards over the
 //   same model from per-tick records.
 // Pure: no heap, no I/O, no exceptions.
@@ -78,7 +83,7 @@
 
 namespace bracelet::kernels {
 
-/// Error-state layout (indices into the 35-vector).
+/// Error-state layout (indices into the 41-vector).
 struct ArmFusionIdx {
   static constexpr int kAttUa = 0;       ///< dth_ua, nav frame [rad]
   static constexpr int kAttFa = 3;       ///< dth_fa, nav frame [rad]
@@ -92,7 +97,9 @@ struct ArmFusionIdx {
   static constexpr int kRangeBias = 27;  ///< dc[tag * kAnchors + anchor] [m]
   static constexpr int kAnchors = 4;
   static constexpr int kTags = 2;
-  static constexpr int kN = kRangeBias + kAnchors * kTags;
+  static constexpr int kGyrScaleUa = kRangeBias + kAnchors * kTags;  ///< dk_ua, gyro scale [-]
+  static constexpr int kGyrScaleFa = kGyrScaleUa + 3;                ///< dk_fa [-]
+  static constexpr int kN = kGyrScaleFa + 3;
   static constexpr int att(Segment s) { return s == Segment::kUpperArm ? kAttUa : kAttFa; }
   static constexpr int bias(Segment s) { return s == Segment::kUpperArm ? kBiasUa : kBiasFa; }
   static constexpr int acc_bias(Segment s) {
@@ -100,6 +107,9 @@ struct ArmFusionIdx {
   }
   static constexpr int mag_bias(Segment s) {
     return s == Segment::kUpperArm ? kMagBiasUa : kMagBiasFa;
+  }
+  static constexpr int gyr_scale(Segment s) {
+    return s == Segment::kUpperArm ? kGyrScaleUa : kGyrScaleFa;
   }
 };
 inline constexpr int kArmFusionN = ArmFusionIdx::kN;
@@ -117,9 +127,9 @@ struct ArmFusionParams {
   T sample_period_s = T(0.01);
   // ---- process noise
   /// Angle random walk [rad/s/sqrt(Hz)]. Default 1e-2: the MPU9250's 1.7e-4 plus the unmodelled
-  /// 1 % scale and 0.7 % cross-axis errors at ~1 rad/s. All defaults of this struct were chosen
-  /// on simulated seeds 1-2 of the `paper` profile (host-sim/fusion/README.md) and evaluated on
-  /// others.
+  /// 0.7 % cross-axis errors at ~1 rad/s (chosen when the 1 % scale error was unmodelled too). All
+  /// defaults of this struct were chosen on simulated seeds 1-2 of the `paper` profile
+  /// (host-sim/fusion/README.md) and evaluated on others.
   T gyr_noise_rad_s_rt_hz = T(1e-2);
   /// Gyro bias random walk [rad/s^2/sqrt(Hz)]. Default 2e-5 (Gauss-Markov 0.005 dps, tau 100 s).
   T gyr_bias_rw_rad_s2_rt_hz = T(2e-5);
@@ -147,6 +157,16 @@ struct ArmFusionParams {
   T mag_bias0_sigma_uT = T(2);
   T mag_bias_rw_uT_rt_s = T(0.01);
   bool estimate_mag_bias = true;
+  /// Gyro scale-factor error per axis (w_meas = (1 + k) w + b, diagonal k): initial sigma [-]
+  /// (MPU9250 sensitivity tolerance +-3 % as 3 sigma) and random walk [1/sqrt(s)]; false: held at
+  /// zero. Why a state and not more angle random walk: a scale error is a deterministic error of
+  /// the motion (1 % of a 70 deg raise is 0.7 deg at the top, every repetition, same sign), not
+  /// white noise; treated as white it biases the inclination while the arm is raised.
+  T gyr_scale0_sigma = T(0.01);
+  T gyr_scale_rw_rt_s = T(1e-5);
+  /// Default off for fixed point: with it on, the 20 s synthetic test of tests/arm_fusion counts
+  /// 780 numerical faults in Q11.20 (not investigated).
+  bool estimate_gyr_scale = !fx::is_fixed_v<T>;
   // ---- UWB ranges
   T range_sigma_m = T(0.06);           ///< range noise [m] (DW1000 5-10 cm)
   T range_gate_chi2 = T(9);            ///< chi-square gate, 1 dof (3 sigma)
@@ -195,6 +215,8 @@ struct ArmFusionNominal {
   Vec3<T> ba_fa_m_s2 = Vec3<T>::Zero();
   Vec3<T> bm_ua_uT = Vec3<T>::Zero();  ///< magnetometer hard-iron offsets [uT]
   Vec3<T> bm_fa_uT = Vec3<T>::Zero();
+  Vec3<T> k_ua = Vec3<T>::Zero();  ///< gyro scale-factor errors per axis [-]
+  Vec3<T> k_fa = Vec3<T>::Zero();
   Vec3<T> shoulder_nav_m = Vec3<T>::Zero();
   Eigen::Matrix<T, ArmFusionIdx::kAnchors * ArmFusionIdx::kTags, 1> range_bias_m =
       Eigen::Matrix<T, ArmFusionIdx::kAnchors * ArmFusionIdx::kTags, 1>::Zero();
@@ -239,6 +261,8 @@ template <typename T>
 struct ArmFusionTransition {
   Mat3<T> F_att_bias_ua = Mat3<T>::Zero();
   Mat3<T> F_att_bias_fa = Mat3<T>::Zero();
+  Mat3<T> F_att_scale_ua = Mat3<T>::Zero();  ///< d dth / d dk = -C(q) diag(w_meas - b) dt
+  Mat3<T> F_att_scale_fa = Mat3<T>::Zero();
 };
 
 /// A scalar measurement model: prediction, sparse-by-use H, R, validity (STYLE.md).
@@ -307,6 +331,8 @@ inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const Fu
   o.bm_fa_uT += dx.template segment<3>(I::kMagBiasFa);
   o.shoulder_nav_m += dx.template segment<3>(I::kShoulder);
   o.range_bias_m += dx.template segment<I::kAnchors * I::kTags>(I::kRangeBias);
+  o.k_ua += dx.template segment<3>(I::kGyrScaleUa);
+  o.k_fa += dx.template segment<3>(I::kGyrScaleFa);
   return o;
 }
 
@@ -334,6 +360,8 @@ inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusio
   dx.template segment<3>(I::kMagBiasFa) = a.bm_fa_uT - b.bm_fa_uT;
   dx.template segment<3>(I::kShoulder) = a.shoulder_nav_m - b.shoulder_nav_m;
   dx.template segment<I::kAnchors * I::kTags>(I::kRangeBias) = a.range_bias_m - b.range_bias_m;
+  dx.template segment<3>(I::kGyrScaleUa) = a.k_ua - b.k_ua;
+  dx.template segment<3>(I::kGyrScaleFa) = a.k_fa - b.k_fa;
   return dx;
 }
 
@@ -541,7 +569,10 @@ class ArmFusion {
     for (int i = Idx::kAccBiasUa; i < Idx::kMagBiasUa; ++i) d(i) = ba2;
     for (int i = Idx::kMagBiasUa; i < Idx::kShoulder; ++i) d(i) = bm2;
     for (int i = Idx::kShoulder; i < Idx::kRangeBias; ++i) d(i) = s2;
-    for (int i = Idx::kRangeBias; i < kArmFusionN; ++i) d(i) = c2;
+    for (int i = Idx::kRangeBias; i < Idx::kGyrScaleUa; ++i) d(i) = c2;
+    const T k2 =
+        params_.estimate_gyr_scale ? params_.gyr_scale0_sigma * params_.gyr_scale0_sigma : T(0);
+    for (int i = Idx::kGyrScaleUa; i < kArmFusionN; ++i) d(i) = k2;
     state_.P = d.asDiagonal();
     if (all_finite(mag_ref_uT) && norm(mag_ref_uT) > T(0)) set_mag_reference(q_nav_ua, mag_ref_uT);
   }
@@ -557,20 +588,28 @@ class ArmFusion {
     const T dt = params_.sample_period_s;
     const Vec3<T> prev_ua = state_.has_prev_gyr ? state_.gyr_prev_ua_rad_s : gyr_ua_rad_s;
     const Vec3<T> prev_fa = state_.has_prev_gyr ? state_.gyr_prev_fa_rad_s : gyr_fa_rad_s;
-    const Vec3<T> w_ua = (prev_ua + gyr_ua_rad_s) * T(0.5) - state_.x.b_ua_rad_s;
-    const Vec3<T> w_fa = (prev_fa + gyr_fa_rad_s) * T(0.5) - state_.x.b_fa_rad_s;
-    // F blocks at the mid-interval orientation (first order: the start one).
+    // w = (w_meas - b) o (1 - k): bias and scale factor removed (first order in k).
+    const Vec3<T> wb_ua = (prev_ua + gyr_ua_rad_s) * T(0.5) - state_.x.b_ua_rad_s;
+    const Vec3<T> wb_fa = (prev_fa + gyr_fa_rad_s) * T(0.5) - state_.x.b_fa_rad_s;
+    const Vec3<T> w_ua = wb_ua - Vec3<T>(wb_ua.cwiseProduct(state_.x.k_ua));
+    const Vec3<T> w_fa = wb_fa - Vec3<T>(wb_fa.cwiseProduct(state_.x.k_fa));
+    // F blocks at the mid-interval orientation (first order: the start one): d dth / d db =
+    // -C dt, d dth / d dk = -C diag(w_meas - b) dt.
     const Mat3<T> G_ua = quat_to_rotmat(state_.x.q_nav_ua) * (-dt);
     const Mat3<T> G_fa = quat_to_rotmat(state_.x.q_nav_fa) * (-dt);
+    const Mat3<T> K_ua = G_ua * wb_ua.asDiagonal();
+    const Mat3<T> K_fa = G_fa * wb_fa.asDiagonal();
     state_.x.q_nav_ua =
         quat_normalized(quat_mul(state_.x.q_nav_ua, fusion_quat_exp(Vec3<T>(w_ua * dt))));
     state_.x.q_nav_fa =
         quat_normalized(quat_mul(state_.x.q_nav_fa, fusion_quat_exp(Vec3<T>(w_fa * dt))));
     // Nav-frame rates and angular accelerations for the kinematic acceleration model.
+    const Vec3<T> gb_ua = gyr_ua_rad_s - state_.x.b_ua_rad_s;
+    const Vec3<T> gb_fa = gyr_fa_rad_s - state_.x.b_fa_rad_s;
     const Vec3<T> wn_ua =
-        quat_rotate(state_.x.q_nav_ua, Vec3<T>(gyr_ua_rad_s - state_.x.b_ua_rad_s));
+        quat_rotate(state_.x.q_nav_ua, Vec3<T>(gb_ua - Vec3<T>(gb_ua.cwiseProduct(state_.x.k_ua))));
     const Vec3<T> wn_fa =
-        quat_rotate(state_.x.q_nav_fa, Vec3<T>(gyr_fa_rad_s - state_.x.b_fa_rad_s));
+        quat_rotate(state_.x.q_nav_fa, Vec3<T>(gb_fa - Vec3<T>(gb_fa.cwiseProduct(state_.x.k_fa))));
     if (state_.has_prev_gyr) {
       state_.dw_nav_ua_rad_s2 = (wn_ua - state_.w_nav_ua_rad_s) / dt;
       state_.dw_nav_fa_rad_s2 = (wn_fa - state_.w_nav_fa_rad_s) / dt;
@@ -583,12 +622,16 @@ class ArmFusion {
 
     // P = F P F^T + Q with F = I + G (G: rows of dth, columns of db), block-wise.
     FusionMat<T>& P = state_.P;
-    P.template middleRows<3>(Idx::kAttUa) += G_ua * P.template middleRows<3>(Idx::kBiasUa);
-    P.template middleRows<3>(Idx::kAttFa) += G_fa * P.template middleRows<3>(Idx::kBiasFa);
+    P.template middleRows<3>(Idx::kAttUa) += G_ua * P.template middleRows<3>(Idx::kBiasUa) +
+                                             K_ua * P.template middleRows<3>(Idx::kGyrScaleUa);
+    P.template middleRows<3>(Idx::kAttFa) += G_fa * P.template middleRows<3>(Idx::kBiasFa) +
+                                             K_fa * P.template middleRows<3>(Idx::kGyrScaleFa);
     P.template middleCols<3>(Idx::kAttUa) +=
-        P.template middleCols<3>(Idx::kBiasUa) * G_ua.transpose();
+        P.template middleCols<3>(Idx::kBiasUa) * G_ua.transpose() +
+        P.template middleCols<3>(Idx::kGyrScaleUa) * K_ua.transpose();
     P.template middleCols<3>(Idx::kAttFa) +=
-        P.template middleCols<3>(Idx::kBiasFa) * G_fa.transpose();
+        P.template middleCols<3>(Idx::kBiasFa) * G_fa.transpose() +
+        P.template middleCols<3>(Idx::kGyrScaleFa) * K_fa.transpose();
     const T qa = params_.gyr_noise_rad_s_rt_hz * params_.gyr_noise_rad_s_rt_hz * dt;
     const T qb = params_.gyr_bias_rw_rad_s2_rt_hz * params_.gyr_bias_rw_rad_s2_rt_hz * dt;
     const T qs = params_.shoulder_rw_m_rt_s * params_.shoulder_rw_m_rt_s * dt;
@@ -606,11 +649,17 @@ class ArmFusion {
     for (int i = Idx::kAccBiasUa; i < Idx::kMagBiasUa; ++i) P(i, i) += qba;
     for (int i = Idx::kMagBiasUa; i < Idx::kShoulder; ++i) P(i, i) += qbm;
     for (int i = Idx::kShoulder; i < Idx::kRangeBias; ++i) P(i, i) += qs;
-    for (int i = Idx::kRangeBias; i < kArmFusionN; ++i) P(i, i) += qc;
+    for (int i = Idx::kRangeBias; i < Idx::kGyrScaleUa; ++i) P(i, i) += qc;
+    const T qk = params_.estimate_gyr_scale
+                     ? params_.gyr_scale_rw_rt_s * params_.gyr_scale_rw_rt_s * dt
+                     : T(0);
+    for (int i = Idx::kGyrScaleUa; i < kArmFusionN; ++i) P(i, i) += qk;
     P = (P + P.transpose()) * T(0.5);
     if (transition != nullptr) {
       transition->F_att_bias_ua = G_ua;
       transition->F_att_bias_fa = G_fa;
+      transition->F_att_scale_ua = K_ua;
+      transition->F_att_scale_fa = K_fa;
     }
   }
 

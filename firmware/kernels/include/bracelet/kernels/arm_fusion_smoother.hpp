@@ -26,14 +26,18 @@ struct ArmFusionRecord {
   ArmFusionTransition<T> F;  ///< previous posterior -> this prior
 };
 
-/// F P for F = I + G (G: dth rows, db columns).
+/// F P for F = I + G (G: dth rows, db and dk columns).
 template <typename T>
 inline FusionMat<T> fusion_apply_transition(const ArmFusionTransition<T>& f,
                                             const FusionMat<T>& P) {
   using I = ArmFusionIdx;
   FusionMat<T> out = P;
-  out.template middleRows<3>(I::kAttUa) += f.F_att_bias_ua * P.template middleRows<3>(I::kBiasUa);
-  out.template middleRows<3>(I::kAttFa) += f.F_att_bias_fa * P.template middleRows<3>(I::kBiasFa);
+  out.template middleRows<3>(I::kAttUa) +=
+      f.F_att_bias_ua * P.template middleRows<3>(I::kBiasUa) +
+      f.F_att_scale_ua * P.template middleRows<3>(I::kGyrScaleUa);
+  out.template middleRows<3>(I::kAttFa) +=
+      f.F_att_bias_fa * P.template middleRows<3>(I::kBiasFa) +
+      f.F_att_scale_fa * P.template middleRows<3>(I::kGyrScaleFa);
   return out;
 }
 
