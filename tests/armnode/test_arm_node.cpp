@@ -217,6 +217,23 @@ TEST(ArmNodeFaults, AMissedDataReadyIsCountedAndTheLoopGoesOn) {
   EXPECT_EQ(out.counters.rounds_skipped[0] + out.counters.rounds_skipped[1], 0u);
 }
 
+TEST(ArmNodeFaults, AMissedForearmEdgeDoesNotShiftTheForearmByATick) {
+  const hs::Recording rec = hs::testing::cut_recording(1, 4.0);
+  const NodeRunOutput clean = run_live(rec, app::ArmMethod::kImuRk4, nullptr);
+  NodeRunOptions opt;
+  opt.configure_bench = [](hs::node::ArmBench& b) { b.drop_edge[1] = {250}; };
+  const NodeRunOutput out = run_live(rec, app::ArmMethod::kImuRk4, nullptr, opt);
+  // The forearm's wait ends after the sync window, the poll reads the sample of this tick: the
+  // forearm keeps reading the sample of its own tick (with a 15 ms wait it would take the next
+  // edge and stay a tick ahead for the rest of the run).
+  EXPECT_EQ(out.counters.imu[1].missed_data_ready, 1u);
+  EXPECT_EQ(out.counters.samples_lost, 0u);
+  ASSERT_EQ(out.records.size(), clean.records.size());
+  for (std::size_t k = 0; k < out.records.size(); ++k)
+    for (int i = 0; i < 3; ++i)
+      ASSERT_EQ(out.records[k].unit[1].p_nav_m[i], clean.records[k].unit[1].p_nav_m[i]) << k;
+}
+
 TEST(ArmNodeFaults, ALostRoundIsAGapNeverAStaleRange) {
   const hs::Recording rec = hs::testing::cut_recording(1, 4.0);
   const NodeRunOutput clean = run_live(rec, app::ArmMethod::kUwb, nullptr);

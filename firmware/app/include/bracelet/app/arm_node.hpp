@@ -116,6 +116,13 @@ struct ArmNodeParams {
   /// Longest single wait for the DW1000 IRQ inside a round [us] (the tag's watchdog runs between).
   std::uint32_t radio_wait_us = 1000;
   ImuUnitParams imu{};  ///< int_line is taken from UnitHardware
+  /// Wait for the second unit's data-ready edge after the first unit's [us]. The two MPU-9250s
+  /// sample together on the bench (and on a bracelet whose IMUs share a sample clock); a short
+  /// window keeps a lost edge of the second unit from being answered by its next one, a period
+  /// later, which would leave it a tick ahead. Without an edge the tick polls the chip: a fresh
+  /// sample is used, none holds the previous one (counted). Free-running IMUs: the newest sample is
+  /// then up to one period old.
+  std::uint32_t unit_sync_window_us = 2000;
   /// Most lost samples (gap between data-ready edges / period - 1) made up by held-sample filter
   /// steps in one tick; a longer gap is counted in full but stepped over only this far.
   std::uint32_t max_lost_samples = 10;
@@ -219,6 +226,7 @@ class ArmNode {
   bool have_prev_tick_ = false;
 };
 
+// Definitions: arm_node_impl.hpp (include it to instantiate another scalar).
 extern template class ArmNode<double>;
 extern template class ArmNode<float>;
 

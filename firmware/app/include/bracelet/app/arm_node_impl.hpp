@@ -1,0 +1,531 @@
+// ArmNode<T>'s template definitions (arm_node.hpp). Included by arm_node.cpp, which instantiates
+// double and float, and by any target that needs another scalar (the Cortex-M3 image instantiates
+// fx::fixed_t in firmware/mcu/arm_node_fixed.cpp).
+#pragma once
+
+#include "bracelet/app/arm_node.hpp"
+
+namespace bracelet::app {
+
+namespace arm_node_detail {
+
+namespace k = kernels;
+
+template <typename T>
+ImuUnitParams unit_params(const ArmNodeParams<T>& p, const UnitHardware& hw, bool second = false) {
+  ImuUnitParams u = p.imu;
+  u.int_line = hw.imu_int_line;
+  if (second) u.data_ready_timeout_us = p.unit_sync_window_us;
+  return u;
+}
+
+template <typename T>
+k::MadgwickParams<T> madgwick_for(const ArmNodeParams<T>& p) {
+  k::MadgwickParams<T> m = p.madgwick;
+  m.sample_period_s = p.sample_period_s;
+  m.integration = p.method == ArmMethod::kImuEuler ? k::Integration::kEuler : k::Integration::kRk4;
+  return m;
+}
+
+template <typename T>
+k::ArmImuOnlyParams<T> imu_only_params(const ArmNodeParams<T>& p, const k::Vec3<T>& b_ua,
+                                       const k::Vec3<T>& b_fa) {
+  k::ArmImuOnlyParams<T> q;
+  q.madgwick = madgwick_for(p);
+  q.gyr_bias_ua_rad_s = b_ua;
+  q.gyr_bias_fa_rad_s = b_fa;
+  return q;
+}
+
+template <typename T>
+k::ImuUwbParams<T> imu_uwb_params(const ArmNodeParams<T>& p, const k::Vec3<T>& b_ua,
+                                  const k::Vec3<T>& b_fa) {
+  k::ImuUwbParams<T> q = p.imu_uwb;
+  q.madgwick = madgwick_for(p);
+  q.gyr_bias_ua_rad_s = b_ua;
+  q.gyr_bias_fa_rad_s = b_fa;
+  q.fixes = p.method == ArmMethod::kImuUwb ? k::ImuUwbFixes::paper() : k::ImuUwbFixes::corrected();
+  return q;
+}
+
+template <typename T>
+k::ArmFusionParams<T> best_params(const ArmNodeParams<T>& p) {
+  k::ArmFusionParams<T> q = p.best;
+  q.sample_period_s = p.sample_period_s;
+  return q;
+}
+
+template <typename T>
+k::Vec3<T> to_vec(const float (&v)[3]) {
+  return k::Vec3<T>(T(v[0]), T(v[1]), T(v[2]));
+}
+
+template <typename T>
+void put(float (&out)[3], const k::Vec3<T>& v) {
+  for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(v(i));
+}
+
+template <typename T>
+void put_q(float (&out)[4], const k::Quat<T>& q) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<float>(q(i));
+}
+
+template <typename T>
+k::Mat3<T> skew(const k::Vec3<T>& v) {
+  k::Mat3<T> m;
+  m << T(0), -v(2), v(1), v(2), T(0), -v(0), -v(1), v(0), T(0);
+  return m;
+}
+
+}  // namespace arm_node_detail
+
+template <typename T>
+ArmNode<T>::ArmNode(const UnitHardware* units, int n_units, hal::Gpio& gpio, hal::Clock& clock,
+                    hal::Link* link, const ArmNodeParams<T>& params)
+    : hw_{units[0], n_units > 1 ? units[1] : units[0]},
+      n_units_(n_units > 1 ? 2 : 1),
+      gpio_(gpio),
+      clock_(clock),
+      link_(link),
+      params_(params),
+      imu0_(*hw_[0].imu, gpio, clock, arm_node_detail::unit_params(params, hw_[0])),
+      imu1_(*hw_[1].imu, gpio, clock, arm_node_detail::unit_params(params, hw_[1], true)),
+      imu_{&imu0_, &imu1_},
+      ekf_{kernels::UwbPaperEkf<T>(params.uwb), kernels::UwbPaperEkf<T>(params.uwb)},
+      imu_only_(params.arm,
+                arm_node_detail::imu_only_params(params, V3(V3::Zero()), V3(V3::Zero()))),
+      imu_uwb_(params.arm, arm_node_detail::imu_uwb_params(params, V3(V3::Zero()), V3(V3::Zero()))),
+      best_(params.arm, arm_node_detail::best_params(params)) {
+  if (n_units_ == 1) hw_[1] = UnitHardware{};  // the forearm has no hardware
+  kernels::UwbAnchor<T> anchors[kNodeAnchors];
+  for (int a = 0; a < kNodeAnchors; ++a) anchors[a].p_nav_m = params_.anchors_nav_m[a];
+  for (auto& e : ekf_) e.set_anchors(anchors, kNodeAnchors);
+  best_.set_anchors(anchors, kNodeAnchors);
+  q_align_[0] = q_align_[1] = kernels::quat_identity<T>();
+}
+
+template <typename T>
+bool ArmNode<T>::init(int& failed_unit, bool& failed_radio) {
+  counters_ = ArmNodeCounters{};
+  tick_ = 0;
+  have_prev_tick_ = false;
+  aligned_ = false;
+  ekf_started_ = false;
+  for (int u = 0; u < 2; ++u) {
+    sum_[u] = Sum{};
+    round_running_[u] = false;
+    ekf_has_fix_[u] = false;
+  }
+  for (int u = 0; u < n_units_; ++u) {
+    failed_unit = u;
+    failed_radio = false;
+    if (imu_[u]->init() != drivers::mpu9250::Status::kOk) return false;
+    if (hw_[u].radio != nullptr) {
+      failed_radio = true;
+      if (hw_[u].radio->init() != dw1000::Error::kOk) return false;
+    }
+  }
+  failed_unit = -1;
+  failed_radio = false;
+  return true;
+}
+
+template <typename T>
+typename ArmNode<T>::V3 ArmNode<T>::tag_from_orientation(int u, const Quat& q) const {
+  const kernels::UnitMount<T>& m = u == 0 ? params_.arm.upper_arm : params_.arm.forearm;
+  return kernels::quat_rotate(q, m.tag_offset_m);
+}
+
+template <typename T>
+void ArmNode<T>::finish_round(int u, std::uint16_t& unit_flags) {
+  dw1000::TwrTag& tag = *hw_[u].tag;
+  round_running_[u] = false;
+  if (!tag.take_round(round_[u])) return;
+  ++counters_.rounds_done[u];
+  unit_flags |= kUnitUwbRound;
+  T ranges[kernels::kUwbMaxAnchors] = {};
+  bool have[kernels::kUwbMaxAnchors] = {};
+  for (int a = 0; a < kNodeAnchors; ++a) {
+    const dw1000::AnchorRange& r = round_[u].anchors[a];
+    if (r.valid && static_cast<std::size_t>(a) < round_[u].n_anchors) {
+      have[a] = true;
+      ranges[a] = T(r.range_m);
+      ++counters_.ranges_ok[u];
+    } else {
+      ++counters_.range_gaps[u];
+      unit_flags |= kUnitUwbGap;
+    }
+  }
+  if (ekf_started_ && ekf_[u].update_round(ranges, have, nullptr) > 0) {
+    fix_[u] = ekf_[u].state().p_nav_m;
+    ekf_has_fix_[u] = true;
+    ++counters_.uwb_fixes[u];
+    unit_flags |= kUnitUwbFix;
+  } else {
+    unit_flags |= kUnitUwbRejected;
+  }
+}
+
+template <typename T>
+void ArmNode<T>::service_radio(int u, std::uint32_t tick_in_period, std::uint64_t t_tick_us,
+                               std::uint16_t& unit_flags) {
+  if (hw_[u].tag == nullptr) return;
+  dw1000::TwrTag& tag = *hw_[u].tag;
+  if (round_running_[u]) {  // a round over its slot: one step per tick until it ends
+    tag.step();
+    if (tag.round_ready()) finish_round(u, unit_flags);
+  }
+  if (tick_in_period != params_.uwb_phase_ticks[u]) return;
+  if (round_running_[u]) {
+    ++counters_.rounds_skipped[u];
+    record_.flags |= kNodeRoundSkipped;
+    return;
+  }
+  if (!tag.start_round()) {
+    ++counters_.rounds_skipped[u];
+    record_.flags |= kNodeRoundSkipped;
+    return;
+  }
+  ++counters_.rounds_started[u];
+  round_running_[u] = true;
+  const std::uint64_t deadline = t_tick_us + params_.round_budget_us;
+  // A stuck IRQ line (high whatever the tag does) must not spin here forever: 16 events make a
+  // round of four exchanges; 8 times that is a fault.
+  for (int guard = 0; guard < 128 && tag.busy(); ++guard) {
+    const std::uint64_t now = clock_.now_us();
+    if (now >= deadline) break;
+    const std::uint64_t left = deadline - now;
+    const auto wait =
+        static_cast<std::uint32_t>(left < params_.radio_wait_us ? left : params_.radio_wait_us);
+    std::uint64_t t_edge = 0;
+    const hal::Status st = gpio_.wait_edge(hw_[u].radio_irq_line, hal::Edge::kRising, wait, t_edge);
+    if (st == hal::Status::kEndOfTrace || st == hal::Status::kDiverged) return;
+    if (st != hal::Status::kOk && st != hal::Status::kTimeout) ++counters_.radio_faults[u];
+    tag.step();  // also on a timeout: the tag's watchdog ends a dead exchange
+  }
+  if (tag.round_ready()) {
+    finish_round(u, unit_flags);
+  } else {
+    ++counters_.rounds_over_budget[u];
+    record_.flags |= kNodeRoundOverBudget;
+  }
+}
+
+template <typename T>
+void ArmNode<T>::align_step() {
+  for (int u = 0; u < n_units_; ++u) {
+    Sum& s = sum_[u];
+    s.gyr += sample_[u].gyr_rad_s;
+    s.acc += sample_[u].acc_m_s2;
+    if (mag_valid_[u]) {
+      s.mag += sample_[u].mag_uT;
+      ++s.n_mag;
+    }
+    ++s.n;
+    if (params_.initial_pose_given) {
+      q_align_[u] = u == 0 ? params_.q0_nav_ua : params_.q0_nav_fa;
+    } else {
+      const T inv = T(1) / T(s.n);
+      const V3 mag = s.n_mag > 0 ? V3(s.mag / T(s.n_mag)) : V3::Zero();
+      Quat q = q_align_[u];
+      const bool ok = s.n_mag > 0 ? kernels::quat_from_acc_mag<T>(V3(s.acc * inv), mag, q)
+                                  : kernels::quat_from_acc<T>(V3(s.acc * inv), q);
+      if (ok) q_align_[u] = q;
+    }
+  }
+  if (n_units_ == 1) q_align_[1] = q_align_[0];
+}
+
+template <typename T>
+void ArmNode<T>::start_filters() {
+  for (int u = 0; u < n_units_; ++u)
+    bias_[u] = sum_[u].n > 0 ? V3(sum_[u].gyr / T(sum_[u].n)) : V3::Zero();
+  if (n_units_ == 1) bias_[1] = bias_[0];
+  const Quat q_ua = q_align_[0], q_fa = q_align_[1];
+  const kernels::ArmPose<T> pose = kernels::arm_forward(params_.arm, q_ua, q_fa);
+  V3 p_ua = pose.unit_ua_m, p_fa = pose.unit_fa_m;
+  if (params_.initial_position_given && kernels::all_finite(params_.p0_ua_nav_m) &&
+      kernels::all_finite(params_.p0_fa_nav_m)) {
+    p_ua = params_.p0_ua_nav_m;
+    p_fa = params_.p0_fa_nav_m;
+  }
+  switch (params_.method) {
+    case ArmMethod::kImuEuler:
+    case ArmMethod::kImuRk4:
+      imu_only_ = kernels::ArmImuOnly<T>(
+          params_.arm, arm_node_detail::imu_only_params(params_, bias_[0], bias_[1]));
+      imu_only_.reset(q_ua, q_fa);
+      break;
+    case ArmMethod::kImuUwb:
+    case ArmMethod::kImuUwbCorrected:
+      imu_uwb_ = kernels::ImuUwbArm<T>(
+          params_.arm, arm_node_detail::imu_uwb_params(params_, bias_[0], bias_[1]));
+      imu_uwb_.reset(p_ua, q_ua, p_fa, q_fa);
+      break;
+    case ArmMethod::kBest: {
+      const V3 mag_ref = sum_[0].n_mag > 0 ? V3(sum_[0].mag / T(sum_[0].n_mag)) : V3::Zero();
+      best_.reset(q_ua, q_fa, bias_[0], bias_[1], mag_ref);
+      best_.state().gyr_prev_ua_rad_s = sample_[0].gyr_rad_s;
+      best_.state().gyr_prev_fa_rad_s = sample_[1].gyr_rad_s;
+      best_.state().has_prev_gyr = true;
+      break;
+    }
+    case ArmMethod::kUwb:
+      break;
+  }
+  aligned_ = true;
+}
+
+template <typename T>
+void ArmNode<T>::filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2]) {
+  const V3* z_ua = fresh_fix[0] ? &fix_[0] : nullptr;
+  const V3* z_fa = fresh_fix[1] && n_units_ > 1 ? &fix_[1] : nullptr;
+  switch (params_.method) {
+    case ArmMethod::kImuEuler:
+    case ArmMethod::kImuRk4:
+      imu_only_.step(sample_[0], sample_[1]);
+      break;
+    case ArmMethod::kImuUwb:
+    case ArmMethod::kImuUwbCorrected: {
+      const std::uint16_t f = imu_uwb_.step(sample_[0], sample_[1], z_ua, z_fa);
+      const std::uint16_t bad = kernels::kImuUwbUpdateSkipped | kernels::kImuUwbNonFinite;
+      if (f & bad) {
+        unit_flags[0] |= kUnitFilterFault;
+        ++counters_.filter_faults;
+      }
+      if ((f >> 8) & bad) {
+        unit_flags[1] |= kUnitFilterFault;
+        ++counters_.filter_faults;
+      }
+      break;
+    }
+    case ArmMethod::kBest: {
+      const std::uint32_t faults0 = best_.state().counters.numerical_faults;
+      best_.propagate(sample_[0].gyr_rad_s, sample_[1].gyr_rad_s);
+      const kernels::Segment seg[2] = {kernels::Segment::kUpperArm, kernels::Segment::kForearm};
+      for (int u = 0; u < 2; ++u) {
+        best_.update_accelerometer(seg[u], sample_[u].acc_m_s2);
+        if (mag_valid_[u]) best_.update_magnetometer(seg[u], sample_[u].mag_uT);
+      }
+      best_.update_elbow();
+      // The ranges of a round that ended this tick, each at its own time: the exchange started
+      // after this tick's data-ready edge, so its age is negative (a few ms).
+      for (int u = 0; u < n_units_; ++u) {
+        if (!(unit_flags[u] & kUnitUwbRound)) continue;
+        for (int a = 0; a < kNodeAnchors; ++a) {
+          const dw1000::AnchorRange& r = round_[u].anchors[a];
+          if (!r.valid) continue;
+          const T age_s =
+              (T(static_cast<double>(imu_[0]->t_us())) - T(static_cast<double>(r.t_poll_tx_us))) *
+              T(1e-6);
+          if (best_.update_range(seg[u], a, T(r.range_m), age_s)) unit_flags[u] |= kUnitUwbFix;
+        }
+      }
+      if (best_.state().counters.numerical_faults != faults0) {
+        unit_flags[0] |= kUnitFilterFault;
+        ++counters_.filter_faults;
+      }
+      break;
+    }
+    case ArmMethod::kUwb:
+      break;
+  }
+}
+
+template <typename T>
+void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[2]) {
+  record_.tick = tick_;
+  record_.t_us = t_us;
+  record_.method = static_cast<std::uint8_t>(params_.method);
+  record_.units = static_cast<std::uint8_t>(n_units_);
+  Quat q[2] = {q_align_[0], q_align_[1]};
+  V3 p[2], var[2] = {V3::Zero(), V3::Zero()};
+  bool has_cov = false;
+  const kernels::ArmPose<T> align_pose =
+      kernels::arm_forward(params_.arm, q_align_[0], q_align_[1]);
+  p[0] = align_pose.unit_ua_m;
+  p[1] = align_pose.unit_fa_m;
+  if (params_.method == ArmMethod::kUwb) {
+    for (int u = 0; u < 2; ++u) {
+      p[u] = ekf_[u].state().p_nav_m;  // the tag's position, held between rounds
+      var[u] = ekf_[u].state().P_m2.diagonal();
+    }
+    has_cov = true;
+  } else if (aligned_) {
+    switch (params_.method) {
+      case ArmMethod::kImuEuler:
+      case ArmMethod::kImuRk4: {
+        const kernels::ArmPose<T> pose = imu_only_.pose();
+        p[0] = pose.unit_ua_m;
+        p[1] = pose.unit_fa_m;
+        q[0] = imu_only_.q_nav_ua();
+        q[1] = imu_only_.q_nav_fa();
+        break;
+      }
+      case ArmMethod::kImuUwb:
+      case ArmMethod::kImuUwbCorrected: {
+        const kernels::ImuUwbSegment<T>* s[2] = {&imu_uwb_.upper_arm(), &imu_uwb_.forearm()};
+        for (int u = 0; u < 2; ++u) {
+          p[u] = s[u]->state().p_nav_m;
+          q[u] = s[u]->state().q_nav_body;
+          var[u] = s[u]->state().cov.template block<3, 3>(0, 0).diagonal();
+        }
+        has_cov = true;
+        break;
+      }
+      case ArmMethod::kBest: {
+        using Idx = kernels::ArmFusionIdx;
+        const kernels::ArmPose<T> pose = best_.pose();
+        p[0] = pose.unit_ua_m;
+        p[1] = pose.unit_fa_m;
+        q[0] = best_.state().x.q_nav_ua;
+        q[1] = best_.state().x.q_nav_fa;
+        // Position covariance through the chain: p = s + C_ua o_ua (+ C_ua l_ua + C_fa o_fa);
+        // with q = Exp(dth) q_est, dp = ds - [C o]x dth.
+        const kernels::Mat3<T> c_ua = kernels::quat_to_rotmat(q[0]),
+                               c_fa = kernels::quat_to_rotmat(q[1]);
+        const V3 r_ua = c_ua * params_.arm.upper_arm.offset_m;
+        const V3 r_el = c_ua * V3(T(0), T(0), -params_.arm.upper_arm_length_m);
+        const V3 r_fa = c_fa * params_.arm.forearm.offset_m;
+        Eigen::Matrix<T, 3, 9> j[2];
+        j[0].setZero();
+        j[1].setZero();
+        j[0].template block<3, 3>(0, 0) = -arm_node_detail::skew(r_ua);
+        j[0].template block<3, 3>(0, 6).setIdentity();
+        j[1].template block<3, 3>(0, 0) = -arm_node_detail::skew(r_el);
+        j[1].template block<3, 3>(0, 3) = -arm_node_detail::skew(r_fa);
+        j[1].template block<3, 3>(0, 6).setIdentity();
+        Eigen::Matrix<T, 9, 9> ps;
+        const int idx[9] = {Idx::kAttUa,    Idx::kAttUa + 1,    Idx::kAttUa + 2,
+                            Idx::kAttFa,    Idx::kAttFa + 1,    Idx::kAttFa + 2,
+                            Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2};
+        for (int r = 0; r < 9; ++r)
+          for (int c = 0; c < 9; ++c) ps(r, c) = best_.state().P(idx[r], idx[c]);
+        for (int u = 0; u < 2; ++u) {
+          const Eigen::Matrix<T, 3, 3> cov = j[u] * ps * j[u].transpose();
+          var[u] = cov.diagonal();
+        }
+        has_cov = true;
+        break;
+      }
+      case ArmMethod::kUwb:
+        break;
+    }
+  }
+  for (int u = 0; u < 2; ++u) {
+    UnitRecord& r = record_.unit[u];
+    if (u >= n_units_) {
+      r = UnitRecord{};
+      r.q_nav_body[0] = 0.0f;
+      continue;
+    }
+    arm_node_detail::put_q(r.q_nav_body, q[u]);
+    arm_node_detail::put(r.p_nav_m, p[u]);
+    arm_node_detail::put(r.p_var_m2, var[u]);
+    r.flags = unit_flags[u];
+    if (!has_cov) r.flags |= kUnitNoCovariance;
+    if (!aligned_) r.flags |= kUnitAligning;
+  }
+}
+
+template <typename T>
+ArmTick ArmNode<T>::tick() {
+  std::uint16_t uf[2] = {0, 0};
+  bool all_samples = true;
+  record_.flags = 0;
+  for (int u = 0; u < n_units_; ++u) {
+    const ImuRead r = imu_[u]->wait_and_read(counters_.imu[u]);
+    if (r == ImuRead::kStopped) return ArmTick::kStopped;
+    if (r == ImuRead::kSample) {
+      const drivers::mpu9250::Sample& s = imu_[u]->sample();
+      sample_[u].gyr_rad_s = arm_node_detail::to_vec<T>(s.gyr_rad_s);
+      sample_[u].acc_m_s2 = arm_node_detail::to_vec<T>(s.acc_m_s2);
+      mag_valid_[u] = s.mag_valid;
+      // An invalid magnetometer sample is a zero vector: the kernels skip the magnetic term.
+      sample_[u].mag_uT = s.mag_valid ? arm_node_detail::to_vec<T>(s.mag_uT) : V3::Zero();
+      ++counters_.imu[u].samples;
+      uf[u] |= kUnitImuSample;
+      if (!s.mag_valid) uf[u] |= kUnitMagInvalid;
+    } else {
+      // No sample: the previous one is held (zero-order hold keeps the filters' time right).
+      uf[u] |= kUnitImuMissed;
+      all_samples = false;
+    }
+  }
+  if (n_units_ == 1) {
+    sample_[1] = sample_[0];
+    mag_valid_[1] = mag_valid_[0];
+  }
+  ++counters_.ticks;
+  if (!all_samples) ++counters_.ticks_without_sample;
+  // The tick's time: its data-ready edge; after a missed edge the poll found the sample expected
+  // one period after the previous one.
+  const auto period_us =
+      static_cast<std::uint64_t>(static_cast<double>(params_.sample_period_s) * 1e6 + 0.5);
+  std::uint64_t t_tick = imu_[0]->t_us();
+  if (!imu_[0]->edge_ok() && have_prev_tick_ && t_tick > t_prev_tick_)
+    t_tick = t_prev_tick_ + period_us;
+  if (have_prev_tick_ && period_us > 0 && t_tick > t_prev_tick_) {
+    // Samples the chip overwrote (a missed edge, then the next one): keep the schedule and the
+    // filters' time, stepping once per lost sample with the sample held.
+    std::uint64_t lost = (t_tick - t_prev_tick_ + period_us / 2) / period_us;
+    lost = lost > 0 ? lost - 1 : 0;
+    if (lost > params_.max_lost_samples) lost = params_.max_lost_samples;
+    counters_.samples_lost += static_cast<std::uint32_t>(lost);
+    tick_ += static_cast<std::uint32_t>(lost);
+    if (aligned_) {
+      const bool none[2] = {false, false};
+      std::uint16_t ignore[2] = {0, 0};
+      for (std::uint64_t j = 0; j < lost; ++j) filter_step(none, ignore);
+    }
+  }
+  t_prev_tick_ = t_tick;
+  have_prev_tick_ = true;
+
+  if (!ekf_started_ && all_samples) {
+    // The UWB EKFs start at the tags' positions in the first sample's pose (the paper starts its
+    // filters from the motion-capture pose; so does initial_pose_given).
+    align_step();
+    const kernels::ArmPose<T> pose = kernels::arm_forward(params_.arm, q_align_[0], q_align_[1]);
+    V3 tag[2] = {pose.tag_ua_m, pose.tag_fa_m};
+    if (params_.initial_position_given) {
+      tag[0] = params_.p0_ua_nav_m + tag_from_orientation(0, q_align_[0]);
+      tag[1] = params_.p0_fa_nav_m + tag_from_orientation(1, q_align_[1]);
+    }
+    for (int u = 0; u < 2; ++u) {
+      ekf_[u].reset(tag[u]);
+      fix_[u] = tag[u];
+    }
+    ekf_started_ = true;
+  } else if (!aligned_ && all_samples) {
+    align_step();
+  }
+
+  const std::uint32_t phase =
+      params_.uwb_period_ticks > 0 ? tick_ % params_.uwb_period_ticks : 0xffffffffu;
+  for (int u = 0; u < n_units_; ++u) service_radio(u, phase, t_tick, uf[u]);
+
+  bool fresh[2] = {false, false};
+  for (int u = 0; u < 2; ++u) fresh[u] = (uf[u] & kUnitUwbFix) != 0;
+  if (aligned_) {
+    // best fuses the raw ranges and flags its own range updates, not the EKF's fixes.
+    if (params_.method == ArmMethod::kBest) {
+      for (int u = 0; u < 2; ++u) uf[u] = static_cast<std::uint16_t>(uf[u] & ~kUnitUwbFix);
+    }
+    filter_step(fresh, uf);
+  } else if (sum_[0].n >= params_.align_ticks &&
+             (n_units_ == 1 || sum_[1].n >= params_.align_ticks)) {
+    start_filters();
+  }
+
+  fill_record(t_tick, uf);
+  if (link_ != nullptr) {
+    std::uint8_t bytes[kNodeRecordBytes];
+    encode_node_record(record_, bytes);
+    if (link_->write(bytes, sizeof bytes) != hal::Status::kOk) ++counters_.link_faults;
+  }
+  ++tick_;
+  return ArmTick::kRecord;
+}
+
+}  // namespace bracelet::app
