@@ -29,42 +29,19 @@ class VectorLink : public hal::Link {
   std::vector<std::uint8_t> bytes;
 };
 
-dw1000::Config tag_config(const node::ArmBenchParams& p, std::size_t u) {
-  dw1000::Config c;
-  c.spi_cs = ArmBenchWiring::dw_cs(u);
-  c.irq_line = ArmBenchWiring::dw_irq_line(u);
-  c.short_address = p.tag_addresses.at(u);
-  return c;
-}
-
-dw1000::TagParams tag_params(const node::ArmBenchParams& p) {
-  dw1000::TagParams t;
-  t.n_anchors = 4;
-  for (std::size_t k = 0; k < 4; ++k) t.anchors[k] = p.anchor_addresses[k];
-  return t;
-}
-
 /// The node on a HAL: drivers, roles, loop. Runs until the HAL stops.
 bool run_on_hal(hal::Spi& spi, hal::Gpio& gpio, hal::Clock& clock, const Recording& rec,
                 const NodeRunOptions& opt, const std::function<void()>& after_init,
                 NodeRunOutput& out, std::string& error) {
   app::ArmNodeParams<double> prm;
   if (!node_params(rec, opt, prm, error)) return false;
-  drivers::mpu9250::Mpu9250 imu_ua(spi, ArmBenchWiring::mpu_cs(0), clock);
-  drivers::mpu9250::Mpu9250 imu_fa(spi, ArmBenchWiring::mpu_cs(1), clock);
-  dw1000::Dw1000 dw_ua(spi, gpio, clock, tag_config(opt.bench, 0));
-  dw1000::Dw1000 dw_fa(spi, gpio, clock, tag_config(opt.bench, 1));
-  dw1000::TwrTag tag_ua(dw_ua, clock, tag_params(opt.bench));
-  dw1000::TwrTag tag_fa(dw_fa, clock, tag_params(opt.bench));
-  const app::UnitHardware hw[2] = {
-      {&imu_ua, ArmBenchWiring::mpu_int_line(0), &dw_ua, &tag_ua, ArmBenchWiring::dw_irq_line(0)},
-      {&imu_fa, ArmBenchWiring::mpu_int_line(1), &dw_fa, &tag_fa, ArmBenchWiring::dw_irq_line(1)}};
+  NodeHardware hw(spi, gpio, clock, opt.bench);
   VectorLink link;
-  auto node = std::make_unique<app::ArmNode<double>>(hw, 2, gpio, clock, &link, prm);
+  auto node = std::make_unique<app::ArmNode<double>>(hw.units, 2, gpio, clock, &link, prm);
   int failed_unit = -1;
   bool failed_radio = false;
   if (!node->init(failed_unit, failed_radio)) {
-    const dw1000::Dw1000& dw = failed_unit == 0 ? dw_ua : dw_fa;
+    const dw1000::Dw1000& dw = failed_unit == 0 ? hw.dw_ua : hw.dw_fa;
     error = std::string(failed_unit == 0 ? "upper-arm" : "forearm") + " unit: " +
             (failed_radio ? "DW1000 init failed: " + std::string(dw.error_detail())
                           : std::string("MPU-9250 init failed"));
@@ -102,6 +79,19 @@ void map_times(NodeRunOutput& out, std::uint64_t start_us, double t0_s) {
 }
 
 }  // namespace
+
+NodeHardware::NodeHardware(hal::Spi& spi, hal::Gpio& gpio, hal::Clock& clock,
+                           const node::ArmBenchParams& p)
+    : imu_ua(spi, ArmBenchWiring::mpu_cs(0), clock),
+      imu_fa(spi, ArmBenchWiring::mpu_cs(1), clock),
+      dw_ua(spi, gpio, clock, node::bench_tag_radio_config(p, 0)),
+      dw_fa(spi, gpio, clock, node::bench_tag_radio_config(p, 1)),
+      tag_ua(dw_ua, clock, node::bench_tag_params(p)),
+      tag_fa(dw_fa, clock, node::bench_tag_params(p)),
+      units{{&imu_ua, ArmBenchWiring::mpu_int_line(0), &dw_ua, &tag_ua,
+             ArmBenchWiring::dw_irq_line(0)},
+            {&imu_fa, ArmBenchWiring::mpu_int_line(1), &dw_fa, &tag_fa,
+             ArmBenchWiring::dw_irq_line(1)}} {}
 
 bool node_params(const Recording& rec, const NodeRunOptions& opt, app::ArmNodeParams<double>& p,
                  std::string& error) {

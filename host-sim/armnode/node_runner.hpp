@@ -14,6 +14,9 @@
 #include <vector>
 
 #include "bracelet/app/arm_node.hpp"
+#include "bracelet/drivers/mpu9250/mpu9250.hpp"
+#include "bracelet/dw1000/dw1000.hpp"
+#include "bracelet/dw1000/twr.hpp"
 #include "node/arm_bench.hpp"
 #include "sim/eval_arm.hpp"
 #include "sim/recording.hpp"
@@ -41,6 +44,18 @@ struct NodeRunOutput {
   std::vector<double> t_s;               ///< recording time of each record [s]
   app::ArmNodeCounters counters;
   std::size_t link_bytes = 0;
+};
+
+/// The two units' drivers and DS-TWR tag roles on one HAL, wired as on the bench
+/// (node::ArmBenchWiring): what run_node_live() and run_node_replay() give the node.
+struct NodeHardware {
+  NodeHardware(hal::Spi& spi, hal::Gpio& gpio, hal::Clock& clock, const node::ArmBenchParams& p);
+  NodeHardware(const NodeHardware&) = delete;
+  NodeHardware& operator=(const NodeHardware&) = delete;
+  drivers::mpu9250::Mpu9250 imu_ua, imu_fa;
+  dw1000::Dw1000 dw_ua, dw_fa;
+  dw1000::TwrTag tag_ua, tag_fa;
+  app::UnitHardware units[2];
 };
 
 /// The node's parameters for a recording (arm model, anchors in anchors.csv order, the method and

@@ -124,19 +124,27 @@ ArmBench::ArmBench(const Recording& rec, const ArmBenchParams& params) : params_
 
 ArmBench::~ArmBench() = default;
 
-dw1000::Config ArmBench::tag_radio_config(std::size_t unit) const {
+dw1000::Config bench_tag_radio_config(const ArmBenchParams& p, std::size_t unit) {
   dw1000::Config c;
   c.spi_cs = ArmBenchWiring::dw_cs(unit);
   c.irq_line = ArmBenchWiring::dw_irq_line(unit);
-  c.short_address = params_.tag_addresses.at(unit);
+  c.short_address = p.tag_addresses.at(unit);
   return c;
 }
 
-dw1000::TagParams ArmBench::tag_params() const {
+dw1000::TagParams bench_tag_params(const ArmBenchParams& p) {
   dw1000::TagParams tp;
   tp.n_anchors = 4;
-  for (std::size_t k = 0; k < 4; ++k) tp.anchors[k] = params_.anchor_addresses[k];
+  for (std::size_t k = 0; k < 4; ++k) tp.anchors[k] = p.anchor_addresses[k];
   return tp;
+}
+
+dw1000::Config ArmBench::tag_radio_config(std::size_t unit) const {
+  return bench_tag_radio_config(params_, unit);
+}
+
+dw1000::TagParams ArmBench::tag_params() const {
+  return bench_tag_params(params_);
 }
 
 void ArmBench::start(std::uint64_t first_delay_us) {

@@ -168,6 +168,12 @@ struct ArmBenchCounters {
   std::array<ArmBenchUnitCounters, kUnits> unit{};
 };
 
+/// The driver configuration of a unit's tag on the bench wiring (cs 2/3, IRQ line 2/3, the short
+/// address of `p`), and the tag role's parameters (4 anchors, `p`'s addresses in ranging order).
+/// Free functions: a replay of a bench trace needs them without a bench.
+dw1000::Config bench_tag_radio_config(const ArmBenchParams& p, std::size_t unit);
+dw1000::TagParams bench_tag_params(const ArmBenchParams& p);
+
 class ArmBench {
  public:
   /// Builds both radios (anchors initialised and listening) and the two IMU models from `rec`.

@@ -279,14 +279,19 @@ void RadioSim::dispatch(const Ev& ev) {
   }
 }
 
+bool RadioSim::run_next_until(double t_s) {
+  if (queue_.empty() || queue_.top().t > t_s) return false;
+  const Ev ev = queue_.top();
+  queue_.pop();
+  now_ = std::max(now_, ev.t);
+  dispatching_ = true;
+  dispatch(ev);
+  dispatching_ = false;
+  return true;
+}
+
 void RadioSim::run_until(double t_s) {
-  while (!queue_.empty() && queue_.top().t <= t_s) {
-    const Ev ev = queue_.top();
-    queue_.pop();
-    now_ = std::max(now_, ev.t);
-    dispatching_ = true;
-    dispatch(ev);
-    dispatching_ = false;
+  while (run_next_until(t_s)) {
   }
   now_ = std::max(now_, t_s);
 }
@@ -294,13 +299,7 @@ void RadioSim::run_until(double t_s) {
 bool RadioSim::run_until_irq(std::size_t node, double t_max_s) {
   const VirtualDw1000& chip = *nodes_.at(node).chip;
   if (chip.irq()) return true;
-  while (!queue_.empty() && queue_.top().t <= t_max_s) {
-    const Ev ev = queue_.top();
-    queue_.pop();
-    now_ = std::max(now_, ev.t);
-    dispatching_ = true;
-    dispatch(ev);
-    dispatching_ = false;
+  while (run_next_until(t_max_s)) {
     if (chip.irq()) return true;
   }
   now_ = std::max(now_, t_max_s);
@@ -326,13 +325,7 @@ bool RadioSim::run_round(dw1000::RangingRound& out, double timeout_s) {
   loop.gen = tag_loop_gen_;
   push(std::move(loop));
   const double t_end = now_ + timeout_s;
-  while (!t.round_ready() && !queue_.empty() && queue_.top().t <= t_end) {
-    const Ev ev = queue_.top();
-    queue_.pop();
-    now_ = std::max(now_, ev.t);
-    dispatching_ = true;
-    dispatch(ev);
-    dispatching_ = false;
+  while (!t.round_ready() && run_next_until(t_end)) {
   }
   tag_loop_running_ = false;  // the pending loop tick becomes a no-op
   return t.take_round(out);

@@ -183,6 +183,8 @@ class RadioSim : public Air {
   std::size_t node_of(const VirtualDw1000& chip) const;
   void push(Ev ev);
   void dispatch(const Ev& ev);
+  /// Processes the next event if it is due at or before t_s; false when none is.
+  bool run_next_until(double t_s);
   void wake(std::size_t node);
   void build_driver(Node& n);
 

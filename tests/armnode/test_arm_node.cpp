@@ -342,31 +342,14 @@ TEST(ArmNodeHeap, TheLoopNeverAllocatesAfterStart) {
     UncountedSpi spi(rp.spi());
     UncountedGpio gpio(rp.gpio());
     UncountedClock clock(rp.clock());
-    namespace mpu = bracelet::drivers::mpu9250;
-    namespace dw = bracelet::dw1000;
-    using W = hs::node::ArmBenchWiring;
-    mpu::Mpu9250 imu_ua(spi, W::mpu_cs(0), clock), imu_fa(spi, W::mpu_cs(1), clock);
-    const hs::node::ArmBenchParams bp;
-    dw::Config cu, cf;
-    cu.spi_cs = W::dw_cs(0);
-    cu.irq_line = W::dw_irq_line(0);
-    cu.short_address = bp.tag_addresses[0];
-    cf.spi_cs = W::dw_cs(1);
-    cf.irq_line = W::dw_irq_line(1);
-    cf.short_address = bp.tag_addresses[1];
-    dw::Dw1000 dw_ua(spi, gpio, clock, cu), dw_fa(spi, gpio, clock, cf);
-    dw::TagParams tp;
-    dw::TwrTag tag_ua(dw_ua, clock, tp), tag_fa(dw_fa, clock, tp);
-    const app::UnitHardware hw[2] = {
-        {&imu_ua, W::mpu_int_line(0), &dw_ua, &tag_ua, W::dw_irq_line(0)},
-        {&imu_fa, W::mpu_int_line(1), &dw_fa, &tag_fa, W::dw_irq_line(1)}};
+    hs::armnode::NodeHardware hw(spi, gpio, clock, hs::node::ArmBenchParams{});
     app::ArmNodeParams<double> prm;
     std::string error;
     NodeRunOptions opt;
     opt.method = m;
     ASSERT_TRUE(hs::armnode::node_params(rec, opt, prm, error)) << error;
     NullLink link;
-    auto node = std::make_unique<app::ArmNode<double>>(hw, 2, gpio, clock, &link, prm);
+    auto node = std::make_unique<app::ArmNode<double>>(hw.units, 2, gpio, clock, &link, prm);
     int fu = -1;
     bool fr = false;
     ASSERT_TRUE(node->init(fu, fr));

@@ -223,6 +223,8 @@ class ArmNode {
   NodeRecord record_;
   std::uint32_t tick_ = 0;
   std::uint64_t t_prev_tick_ = 0;
+  std::uint64_t t_tick_us_ = 0;  ///< this tick's time (edge, or expected time after a missed one)
+  std::uint64_t period_us_ = 10000;
   bool have_prev_tick_ = false;
 };
 

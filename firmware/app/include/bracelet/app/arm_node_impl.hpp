@@ -97,6 +97,9 @@ ArmNode<T>::ArmNode(const UnitHardware* units, int n_units, hal::Gpio& gpio, hal
       imu_uwb_(params.arm, arm_node_detail::imu_uwb_params(params, V3(V3::Zero()), V3(V3::Zero()))),
       best_(params.arm, arm_node_detail::best_params(params)) {
   if (n_units_ == 1) hw_[1] = UnitHardware{};  // the forearm has no hardware
+  // The sample period in whole microseconds, once (not per tick: double arithmetic is software on
+  // the Cortex-M4F).
+  period_us_ = static_cast<std::uint64_t>(static_cast<double>(params_.sample_period_s) * 1e6 + 0.5);
   kernels::UwbAnchor<T> anchors[kNodeAnchors];
   for (int a = 0; a < kNodeAnchors; ++a) anchors[a].p_nav_m = params_.anchors_nav_m[a];
   for (auto& e : ekf_) e.set_anchors(anchors, kNodeAnchors);
@@ -315,9 +318,11 @@ void ArmNode<T>::filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2
         for (int a = 0; a < kNodeAnchors; ++a) {
           const dw1000::AnchorRange& r = round_[u].anchors[a];
           if (!r.valid) continue;
-          const T age_s =
-              (T(static_cast<double>(imu_[0]->t_us())) - T(static_cast<double>(r.t_poll_tx_us))) *
-              T(1e-6);
+          // Integer microseconds first: a 64-bit clock value does not fit a float's 24-bit
+          // mantissa or Q11.20's range; the age does (a few ms).
+          const auto age_us = static_cast<std::int32_t>(static_cast<std::int64_t>(t_tick_us_) -
+                                                        static_cast<std::int64_t>(r.t_poll_tx_us));
+          const T age_s = T(age_us) * T(1e-3) * T(1e-3);
           if (best_.update_range(seg[u], a, T(r.range_m), age_s)) unit_flags[u] |= kUnitUwbFix;
         }
       }
@@ -339,12 +344,15 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
   record_.method = static_cast<std::uint8_t>(params_.method);
   record_.units = static_cast<std::uint8_t>(n_units_);
   Quat q[2] = {q_align_[0], q_align_[1]};
-  V3 p[2], var[2] = {V3::Zero(), V3::Zero()};
+  V3 p[2] = {V3::Zero(), V3::Zero()}, var[2] = {V3::Zero(), V3::Zero()};
   bool has_cov = false;
-  const kernels::ArmPose<T> align_pose =
-      kernels::arm_forward(params_.arm, q_align_[0], q_align_[1]);
-  p[0] = align_pose.unit_ua_m;
-  p[1] = align_pose.unit_fa_m;
+  if (!aligned_ && params_.method != ArmMethod::kUwb) {
+    // Still aligning: the pose of the running means.
+    const kernels::ArmPose<T> align_pose =
+        kernels::arm_forward(params_.arm, q_align_[0], q_align_[1]);
+    p[0] = align_pose.unit_ua_m;
+    p[1] = align_pose.unit_fa_m;
+  }
   if (params_.method == ArmMethod::kUwb) {
     for (int u = 0; u < 2; ++u) {
       p[u] = ekf_[u].state().p_nav_m;  // the tag's position, held between rounds
@@ -460,8 +468,7 @@ ArmTick ArmNode<T>::tick() {
   if (!all_samples) ++counters_.ticks_without_sample;
   // The tick's time: its data-ready edge; after a missed edge the poll found the sample expected
   // one period after the previous one.
-  const auto period_us =
-      static_cast<std::uint64_t>(static_cast<double>(params_.sample_period_s) * 1e6 + 0.5);
+  const std::uint64_t period_us = period_us_;
   std::uint64_t t_tick = imu_[0]->t_us();
   if (!imu_[0]->edge_ok() && have_prev_tick_ && t_tick > t_prev_tick_)
     t_tick = t_prev_tick_ + period_us;
@@ -480,6 +487,7 @@ ArmTick ArmNode<T>::tick() {
     }
   }
   t_prev_tick_ = t_tick;
+  t_tick_us_ = t_tick;
   have_prev_tick_ = true;
 
   if (!ekf_started_ && all_samples) {
