@@ -281,6 +281,7 @@ int main(int argc, char** argv) {
   opt.out = out;
   opt.stop = &g_stop;
   opt.max_ticks = max_ticks;
+  kernels::parse_orient_filter(cfg.orient_filter.c_str(), opt.orient_filter);  // checked on load
   linux_node::RunSummary sum;
   const bool ok = linux_node::run_imu_node(drv, use_gpio, use_clock, kImuIntLine, opt, sum, err);
   if (out != stdout) std::fclose(out);

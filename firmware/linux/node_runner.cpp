@@ -11,7 +11,9 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
   summary = RunSummary{};
   app::ImuNodeParams p;
   p.int_line = int_line;
-  app::ImuNode<float> node(drv, gpio, clock, p);
+  kernels::OrientFilterParams<float> fp;
+  fp.kind = opt.orient_filter;
+  app::ImuNode<float> node(drv, gpio, clock, p, fp);
   summary.init_status = node.init();
   if (summary.init_status != mpu::Status::kOk) {
     error = std::string("MPU-9250 init failed: ") + mpu::to_string(summary.init_status) +
@@ -88,6 +90,10 @@ bool arm_node_params(const NodeConfig& cfg, app::ArmNodeParams<double>& p, std::
   p = app::ArmNodeParams<double>{};
   if (!app::parse_arm_method(cfg.method.c_str(), p.method)) {
     error = "node.method: '" + cfg.method + "' is not a method";
+    return false;
+  }
+  if (!kernels::parse_orient_filter(cfg.orient_filter.c_str(), p.orient_filter)) {
+    error = "node.orient_filter: '" + cfg.orient_filter + "' is not madgwick or best";
     return false;
   }
   if (cfg.anchors.size() != static_cast<std::size_t>(app::kNodeAnchors)) {

@@ -65,16 +65,27 @@ void print_counters(const char* what, const app::ArmNodeCounters& c) {
       c.range_gaps[1], c.uwb_fixes[0], c.uwb_fixes[1], c.filter_faults);
 }
 
+// RmseRow::orient_filter: set where the setting changed what ran.
+std::string orient_label(const NodeRunOptions& o) {
+  const bool imu = o.method == app::ArmMethod::kImuEuler || o.method == app::ArmMethod::kImuRk4;
+  return imu && o.orient_filter != kernels::OrientFilterKind::kMadgwick
+             ? kernels::to_string(o.orient_filter)
+             : "";
+}
+
 }  // namespace
 
 int cmd_run_recording(int argc, char** argv) {
   const char* usage =
       "usage: host-sim run-recording DIR --method M --out OUTDIR [--init-from-reference]\n"
-      "         [--trace-out FILE]\n"
+      "         [--trace-out FILE] [--orient-filter madgwick|best]\n"
       "  Turns the sensor-level recording DIR into HAL traffic through the virtual MPU-9250s and\n"
       "  DW1000s, runs the node loop on it and writes OUTDIR/estimate.csv (t_s,ua_x,..,fa_z per\n"
       "  100 Hz tick) and, with a reference, OUTDIR/summary.json. M: imu_euler, imu_rk4, uwb,\n"
-      "  imu_uwb, imu_uwb_corrected, best. --trace-out saves the HAL traffic (.xz or .gz: compressed).\n";
+      "  imu_uwb, imu_uwb_corrected, best. --trace-out saves the HAL traffic (.xz or .gz: "
+      "compressed).\n"
+      "  --orient-filter: the segment orientation filter of imu_euler and imu_rk4, madgwick (the\n"
+      "  paper's, default) or best (the project's OrientEskf in its place, per unit).\n";
   std::string dir, out_dir, trace_out;
   NodeRunOptions opt;
   bool have_method = false;
@@ -98,6 +109,12 @@ int cmd_run_recording(int argc, char** argv) {
       trace_out = argv[++i];
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
+    } else if (a == "--orient-filter" && i + 1 < argc) {
+      if (!kernels::parse_orient_filter(argv[++i], opt.orient_filter)) {
+        std::fprintf(stderr, "run-recording: --orient-filter '%s': not madgwick or best\n",
+                     argv[i]);
+        return 2;
+      }
     } else if (!a.empty() && a[0] != '-' && dir.empty()) {
       dir = a;
     } else {
@@ -136,7 +153,7 @@ int cmd_run_recording(int argc, char** argv) {
   if (!rec.reference.empty()) {
     std::vector<armnode::RmseRow> rows;
     if (!armnode::rmse_rows(rec, out, recording_motion(rec), app::to_string(opt.method), rows,
-                            error) ||
+                            error, orient_label(opt)) ||
         !armnode::write_summary_json(out_dir + "/summary.json", rows, error)) {
       std::fprintf(stderr, "run-recording: %s\n", error.c_str());
       return 1;
@@ -224,12 +241,16 @@ int cmd_run_bundle(int argc, char** argv) {
   const char* usage =
       "usage: host-sim run-bundle DIR --out OUTDIR [--methods imu_euler,imu_rk4,uwb,imu_uwb,\n"
       "         imu_uwb_corrected,best] [--init-from-reference] [--no-plots]\n"
+      "         [--orient-filter madgwick|best]\n"
       "  Replays DIR/motionN/node.trace.xz through the node loop with each method; prints the\n"
       "  paper's Tables 1 and 3 shape (per-axis RMSE [cm]) and writes OUTDIR/summary.json,\n"
-      "  OUTDIR/motionN/<method>.csv, OUTDIR/motionN/reference.csv and SVG plots.\n";
+      "  OUTDIR/motionN/<method>.csv, OUTDIR/motionN/reference.csv and SVG plots.\n"
+      "  --orient-filter best: imu_euler and imu_rk4 run OrientEskf in Madgwick's place (their\n"
+      "  summary rows carry \"orient_filter\": \"best\"); default madgwick.\n";
   std::string dir, out_dir;
   std::string methods = "imu_euler,imu_rk4,uwb,imu_uwb,imu_uwb_corrected,best";
   bool init_ref = false, plots = true;
+  kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -243,6 +264,11 @@ int cmd_run_bundle(int argc, char** argv) {
       init_ref = true;
     } else if (a == "--no-plots") {
       plots = false;
+    } else if (a == "--orient-filter" && i + 1 < argc) {
+      if (!kernels::parse_orient_filter(argv[++i], orient_filter)) {
+        std::fprintf(stderr, "run-bundle: --orient-filter '%s': not madgwick or best\n", argv[i]);
+        return 2;
+      }
     } else if (!a.empty() && a[0] != '-' && dir.empty()) {
       dir = a;
     } else {
@@ -287,10 +313,12 @@ int cmd_run_bundle(int argc, char** argv) {
       NodeRunOptions opt;
       opt.method = m;
       opt.init_from_reference = init_ref;
+      opt.orient_filter = orient_filter;
       NodeRunOutput out;
       std::fprintf(stderr, "run-bundle: motion %d, %s...\n", motion, app::to_string(m));
       if (!armnode::run_node_replay(tr, d + "/node.trace.xz", meta, opt, out, error) ||
-          !armnode::rmse_rows(meta, out, motion, app::to_string(m), rows, error) ||
+          !armnode::rmse_rows(meta, out, motion, app::to_string(m), rows, error,
+                              orient_label(opt)) ||
           !armnode::write_estimate_csv(od + "/" + app::to_string(m) + ".csv", out, error)) {
         std::fprintf(stderr, "run-bundle: motion %d, %s: %s\n", motion, app::to_string(m),
                      error.c_str());
@@ -307,6 +335,9 @@ int cmd_run_bundle(int argc, char** argv) {
     std::fprintf(stderr, "run-bundle: %s: no motionN/node.trace.xz found\n", dir.c_str());
     return 1;
   }
+  if (orient_filter != kernels::OrientFilterKind::kMadgwick)
+    std::printf("orientation filter of imu_euler and imu_rk4: %s (OrientEskf per unit)\n",
+                kernels::to_string(orient_filter));
   armnode::print_paper_tables(rows);
   if (!armnode::write_summary_json(out_dir + "/summary.json", rows, error)) {
     std::fprintf(stderr, "run-bundle: %s\n", error.c_str());

@@ -29,6 +29,8 @@ struct NodeRunOptions {
   /// Initial orientations and positions from the reference's first row (the paper starts from
   /// motion capture); the alignment still estimates the gyro bias.
   bool init_from_reference = false;
+  /// The orientation filter of imu_euler and imu_rk4 (ArmNodeParams::orient_filter).
+  kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
   /// Trace header "producer" text (live runs that record).
   std::string producer = "host-sim";
   node::ArmBenchParams bench{};

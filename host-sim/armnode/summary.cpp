@@ -11,7 +11,8 @@
 namespace bracelet::hostsim::armnode {
 
 bool rmse_rows(const Recording& rec, const NodeRunOutput& out, int motion,
-               const std::string& method, std::vector<RmseRow>& rows, std::string& error) {
+               const std::string& method, std::vector<RmseRow>& rows, std::string& error,
+               const std::string& orient_filter) {
   sim::ArmRmse r;
   if (!sim::arm_rmse(rec, estimate_of(out), r, error)) return false;
   for (int u = 0; u < 2; ++u) {
@@ -22,6 +23,7 @@ bool rmse_rows(const Recording& rec, const NodeRunOutput& out, int motion,
       row.method = method;
       row.axis = static_cast<char>('x' + c);
       row.rmse_cm = u == 0 ? r.fa_cm[c] : r.ua_cm[c];
+      row.orient_filter = orient_filter;
       rows.push_back(row);
     }
   }
@@ -39,6 +41,7 @@ bool write_summary_json(const std::string& path, const std::vector<RmseRow>& row
     o.set("axis", Json::string(std::string(1, r.axis)));
     // 4 decimals (0.1 um): the summary is a golden file, compared exactly.
     o.set("rmse_cm", Json::number(std::round(r.rmse_cm * 1e4) / 1e4));
+    if (!r.orient_filter.empty()) o.set("orient_filter", Json::string(r.orient_filter));
     a.push(o);
   }
   return write_text_file(path, a.dump(1) + "\n", error);

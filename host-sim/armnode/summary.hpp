@@ -16,11 +16,16 @@ struct RmseRow {
   std::string method;  ///< imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_corrected, best
   char axis = 'x';
   double rmse_cm = 0;
+  /// imu_euler/imu_rk4 run with OrientEskf in Madgwick's place: "best" (summary.json key
+  /// "orient_filter"); empty for the default, Madgwick (no key).
+  std::string orient_filter;
 };
 
 /// Appends the six rows (2 units x 3 axes) of one run against the recording's reference.
+/// `orient_filter`: RmseRow::orient_filter of the rows.
 bool rmse_rows(const Recording& rec, const NodeRunOutput& out, int motion,
-               const std::string& method, std::vector<RmseRow>& rows, std::string& error);
+               const std::string& method, std::vector<RmseRow>& rows, std::string& error,
+               const std::string& orient_filter = std::string());
 bool write_summary_json(const std::string& path, const std::vector<RmseRow>& rows,
                         std::string& error);
 /// The rows of one run: "unit x y z".

@@ -31,20 +31,26 @@ const char kRecordHelp[] =
     "  --seconds  length of the piece to use, default: all\n";
 
 const char kReplayHelp[] =
-    "usage: host-sim replay TRACE --out OUT.csv [--scalar float|double|fixed]\n"
+    "usage: host-sim replay TRACE --out OUT.csv [--scalar float|double|fixed] [--filter "
+    "madgwick|best]\n"
     "\n"
     "Replays TRACE through the node's driver and IMU loop and writes t_s,qw,qx,qy,qz per 100 Hz\n"
     "tick (t_s from the first sample). Stops with the trace line and what differed when the\n"
     "firmware does something the trace does not hold; records left over are an error too.\n"
-    "  --scalar   arithmetic of the orientation loop, default float (the node's)\n";
+    "  --scalar   arithmetic of the orientation loop, default float (the node's)\n"
+    "  --filter   the loop's orientation filter (ImuNode's setting): madgwick (default, RK4) or\n"
+    "             best (the project's OrientEskf, as host-sim orient --filter best)\n";
 
 const char kEvalHelp[] =
     "usage: host-sim eval-replay [DIR] [--bus spi|i2c] [--scalar float|double|fixed] [--tol DEG]\n"
+    "                            [--filter madgwick|best]\n"
     "\n"
     "For each BROAD trial in DIR (default ../shared/data/broad): resample to 100 Hz, "
     "record-broad,\n"
     "replay (through the trace text), and compare the total RMSE (BROAD measure) with the\n"
-    "kernel-level orient (madgwick-rk4, double) on the same 100 Hz data. Fails when a difference\n"
+    "kernel-level orient (madgwick-rk4, double; with --filter best: best, double) on the same\n"
+    "100 Hz data. --filter: the node loop's orientation filter, default madgwick. Fails when a\n"
+    "difference\n"
     "exceeds --tol (default 0.5 deg). sat / movf: samples the driver flagged saturated / with a\n"
     "magnetometer overflow.\n";
 
@@ -53,6 +59,7 @@ struct Args {
   std::string out;
   NodeBus bus = NodeBus::kSpi;
   ScalarKind scalar = ScalarKind::kFloat;
+  kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick;
   double start_s = 0.0, seconds = -1.0, tol_deg = 0.5;
 };
 
@@ -101,6 +108,13 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
       if (!v) return 2;
       if (!parse_scalar(v, a.scalar)) {
         std::fprintf(stderr, "%s: unknown scalar '%s' (double, float, fixed)\n", cmd, v);
+        return 2;
+      }
+    } else if (s == "--filter" && help != kRecordHelp) {
+      const char* v = value();
+      if (!v) return 2;
+      if (!kernels::parse_orient_filter(v, a.filter)) {
+        std::fprintf(stderr, "%s: unknown filter '%s' (madgwick, best)\n", cmd, v);
         return 2;
       }
     } else if (s == "--start") {
@@ -209,7 +223,7 @@ int cmd_replay(int argc, char** argv) {
     return 1;
   }
   NodeRunResult res;
-  if (!replay_node(t, a.pos[0], a.scalar, res, err)) {
+  if (!replay_node(t, a.pos[0], a.scalar, res, err, a.filter)) {
     std::fprintf(stderr, "replay: %s\n", err.c_str());
     return 1;
   }
@@ -217,8 +231,8 @@ int cmd_replay(int argc, char** argv) {
     std::fprintf(stderr, "replay: %s\n", err.c_str());
     return 1;
   }
-  std::printf("replay: %s -> %s: %zu records, %zu orientation rows\n", a.pos[0].c_str(),
-              a.out.c_str(), t.records.size(), res.t_s.size());
+  std::printf("replay: %s -> %s: %zu records, %zu orientation rows (filter %s)\n", a.pos[0].c_str(),
+              a.out.c_str(), t.records.size(), res.t_s.size(), kernels::to_string(a.filter));
   print_counters(res);
   return 0;
 }
@@ -247,8 +261,9 @@ int cmd_eval_replay(int argc, char** argv) {
     std::fprintf(stderr, "eval-replay: no .mat files in %s\n", dir.c_str());
     return 1;
   }
-  std::printf("eval-replay: %zu trials, bus %s, node scalar %s, tolerance %.2f deg\n", files.size(),
-              a.bus == NodeBus::kSpi ? "spi" : "i2c", to_string(a.scalar), a.tol_deg);
+  std::printf("eval-replay: %zu trials, bus %s, node scalar %s, filter %s, tolerance %.2f deg\n",
+              files.size(), a.bus == NodeBus::kSpi ? "spi" : "i2c", to_string(a.scalar),
+              kernels::to_string(a.filter), a.tol_deg);
   std::printf("%-45s %10s %10s %8s %5s %5s  %s\n", "trial", "orient", "replay", "diff", "sat",
               "movf", "");
   int failures = 0;
@@ -261,17 +276,20 @@ int cmd_eval_replay(int argc, char** argv) {
       ++failures;
       continue;
     }
-    const OrientResult ko = run_orientation(rec, OrientOptions{});
+    OrientOptions kopt;
+    if (a.filter == kernels::OrientFilterKind::kBest) kopt.filter = FilterKind::kBest;
+    const OrientResult ko = run_orientation(rec, kopt);
     const OrientationError eo = broad_rmse(ko.q_nav_body, rec);
     NodeRecordOptions opt;
     opt.bus = a.bus;
     opt.scalar = a.scalar;
+    opt.filter = a.filter;
     trace::Trace t, back;
     NodeRunResult recorded, replayed;
     const std::string text_src = rec.name + ".trace";
     if (!record_node(rec, opt, t, recorded, err) ||
         !trace::parse_trace(trace::format_trace(t), text_src, back, err) ||
-        !replay_node(back, text_src, a.scalar, replayed, err)) {
+        !replay_node(back, text_src, a.scalar, replayed, err, a.filter)) {
       std::printf("%-45s error: %s\n", rec.name.c_str(), err.c_str());
       ++failures;
       continue;

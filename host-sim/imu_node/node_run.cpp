@@ -28,10 +28,13 @@ struct Wiring {
 
 template <typename T>
 bool run_loop(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::uint32_t int_line,
-              const std::function<void()>& after_init, NodeRunResult& res, std::string& error) {
+              kernels::OrientFilterKind filter, const std::function<void()>& after_init,
+              NodeRunResult& res, std::string& error) {
   app::ImuNodeParams np;
   np.int_line = int_line;
-  app::ImuNode<T> node(drv, gpio, clock, np);
+  kernels::OrientFilterParams<T> fp;
+  fp.kind = filter;
+  app::ImuNode<T> node(drv, gpio, clock, np, fp);
   const mpu::Status st = node.init();
   if (st != mpu::Status::kOk) {
     error = std::string("MPU-9250 init failed: ") + mpu::to_string(st) + " (WHO_AM_I read " +
@@ -63,16 +66,16 @@ bool run_loop(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::uint32
   return true;
 }
 
-bool run_any(ScalarKind scalar, mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock,
-             std::uint32_t int_line, const std::function<void()>& after_init, NodeRunResult& res,
-             std::string& error) {
+bool run_any(ScalarKind scalar, kernels::OrientFilterKind filter, mpu::Mpu9250& drv,
+             hal::Gpio& gpio, hal::Clock& clock, std::uint32_t int_line,
+             const std::function<void()>& after_init, NodeRunResult& res, std::string& error) {
   switch (scalar) {
     case ScalarKind::kDouble:
-      return run_loop<double>(drv, gpio, clock, int_line, after_init, res, error);
+      return run_loop<double>(drv, gpio, clock, int_line, filter, after_init, res, error);
     case ScalarKind::kFloat:
-      return run_loop<float>(drv, gpio, clock, int_line, after_init, res, error);
+      return run_loop<float>(drv, gpio, clock, int_line, filter, after_init, res, error);
     case ScalarKind::kFixed:
-      return run_loop<fx::fixed_t>(drv, gpio, clock, int_line, after_init, res, error);
+      return run_loop<fx::fixed_t>(drv, gpio, clock, int_line, filter, after_init, res, error);
   }
   return false;
 }
@@ -121,8 +124,8 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
   auto drv = make_driver(w, rspi, ri2c, rclock);
   try {
     if (!run_any(
-            opt.scalar, *drv, rgpio, rclock, w.int_line, [&] { bench.start(10000); }, result,
-            error)) {
+            opt.scalar, opt.filter, *drv, rgpio, rclock, w.int_line, [&] { bench.start(10000); },
+            result, error)) {
       return false;
     }
   } catch (const devices::ModelError& e) {
@@ -164,7 +167,7 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
 }
 
 bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind scalar,
-                 NodeRunResult& result, std::string& error) {
+                 NodeRunResult& result, std::string& error, kernels::OrientFilterKind filter) {
   const trace::DeviceInfo* dev = nullptr;
   for (const auto& d : t.header.devices) {
     if (d.name == "mpu9250") dev = &d;
@@ -205,7 +208,7 @@ bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind sc
   trace::Replay replay(t, source);
   auto drv = make_driver(w, replay.spi(), replay.i2c(), replay.clock());
   const bool ok = run_any(
-      scalar, *drv, replay.gpio(), replay.clock(), w.int_line, [] {}, result, error);
+      scalar, filter, *drv, replay.gpio(), replay.clock(), w.int_line, [] {}, result, error);
   const std::string report = replay.finish_report();
   if (!report.empty()) {
     error = report;

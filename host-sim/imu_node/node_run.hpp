@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "bracelet/app/imu_node.hpp"
+#include "bracelet/kernels/orient_filter.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/run_orientation.hpp"
 #include "trace/trace.hpp"
@@ -23,6 +24,8 @@ struct NodeRecordOptions {
   NodeBus bus = NodeBus::kSpi;
   /// Scalar of the orientation loop while recording (the trace does not depend on it).
   ScalarKind scalar = ScalarKind::kFloat;
+  /// Orientation filter of the loop while recording (the trace does not depend on it either).
+  kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick;
   std::string producer;  ///< header "producer" text
 };
 
@@ -43,8 +46,10 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
 /// Replays a trace through the same driver and loop. The bus and wiring (spi cs / i2c address, INT
 /// line) come from the trace's `device mpu9250` header line. False with `error` set when the replay
 /// diverged, ran past the end, or left records over (the message names the trace line).
+/// `filter`: the loop's orientation filter (ImuNode's setting), Madgwick by default.
 bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind scalar,
-                 NodeRunResult& result, std::string& error);
+                 NodeRunResult& result, std::string& error,
+                 kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick);
 
 /// One orientation per sample of a 100 Hz recording of `n` samples from a run's (t_s, q): sample k
 /// takes the output at t_s = k / 100; samples before the first output take the first one, gaps take

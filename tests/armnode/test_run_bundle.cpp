@@ -123,3 +123,51 @@ TEST(BundledTraces, SummaryMatchesTheGoldenFile) {
         << rows[i].motion << " " << rows[i].unit << " " << rows[i].method << " " << rows[i].axis;
   }
 }
+
+// ArmNodeParams::orient_filter: imu_euler and imu_rk4 run OrientEskf per unit in Madgwick's place
+// (issue 7's node-loop setting); the other methods are not touched by it.
+TEST(BundledTraces, TheImuMethodsRunOrientEskfInMadgwicksPlace) {
+  const Bundle& b = bundle(1);
+  auto run = [&](app::ArmMethod m, bracelet::kernels::OrientFilterKind f) {
+    hs::armnode::NodeRunOptions opt;
+    opt.method = m;
+    opt.init_from_reference = true;
+    opt.orient_filter = f;
+    hs::armnode::NodeRunOutput out;
+    std::string error;
+    EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
+        << error;
+    return out;
+  };
+  using K = bracelet::kernels::OrientFilterKind;
+  const auto mad = run(app::ArmMethod::kImuRk4, K::kMadgwick);
+  const auto best = run(app::ArmMethod::kImuRk4, K::kBest);
+  ASSERT_EQ(best.records.size(), 6301u);
+  ASSERT_EQ(mad.records.size(), best.records.size());
+  EXPECT_EQ(best.counters.filter_faults, 0u);
+  std::size_t flagged = 0, differ = 0;
+  for (std::size_t k = 0; k < best.records.size(); ++k) {
+    if (best.records[k].flags & app::kNodeOrientBest) ++flagged;
+    EXPECT_FALSE(mad.records[k].flags & app::kNodeOrientBest);
+    const auto& pm = mad.records[k].unit[1].p_nav_m;
+    const auto& pb = best.records[k].unit[1].p_nav_m;
+    if (pm[0] != pb[0] || pm[1] != pb[1] || pm[2] != pb[2]) ++differ;
+  }
+  EXPECT_EQ(flagged, best.records.size());
+  EXPECT_GT(differ, 6000u);  // the forearm position: all but the alignment's 200 ticks
+  std::vector<hs::armnode::RmseRow> rows;
+  std::string error;
+  ASSERT_TRUE(hs::armnode::rmse_rows(b.meta, best, 1, "imu_rk4", rows, error, "best")) << error;
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.orient_filter, "best");
+    // Measured (run-bundle --orient-filter best, motion 1): forearm 1.24 1.29 1.12, upper arm
+    // 0.30 0.49 0.47 cm; Madgwick's imu_rk4 has 2.02 on the forearm's y.
+    EXPECT_LT(r.rmse_cm, 2.0) << r.unit << " " << r.axis;
+  }
+  // A method without a Madgwick segment filter of its own is not changed by the setting.
+  const auto c_mad = run(app::ArmMethod::kImuUwbCorrected, K::kMadgwick);
+  const auto c_best = run(app::ArmMethod::kImuUwbCorrected, K::kBest);
+  ASSERT_EQ(c_mad.records.size(), c_best.records.size());
+  for (std::size_t k = 0; k < c_mad.records.size(); ++k)
+    ASSERT_TRUE(hs::testing::same_record(c_mad.records[k], c_best.records[k])) << k;
+}

@@ -315,6 +315,13 @@ TEST(LinuxArmConfig, ParsesEveryKey) {
   EXPECT_EQ(p.arm.upper_arm_length_m, 0.31);
   EXPECT_EQ(p.arm.forearm.tag_offset_m.y(), -0.02);
   EXPECT_EQ(p.anchors_nav_m[1].x(), 3.0);
+  EXPECT_EQ(p.orient_filter, bracelet::kernels::OrientFilterKind::kMadgwick);  // the default
+  std::string t = kArmGood;
+  t.replace(t.find("units = 2\n"), 10, "units = 2\norient_filter = best\n");
+  ASSERT_TRUE(linux_node::parse_config(t, "arm.conf", c, err)) << err;
+  EXPECT_EQ(c.orient_filter, "best");
+  ASSERT_TRUE(linux_node::arm_node_params(c, p, err)) << err;
+  EXPECT_EQ(p.orient_filter, bracelet::kernels::OrientFilterKind::kBest);
 }
 
 TEST(LinuxArmConfig, ErrorsNameFileAndKey) {
@@ -333,6 +340,8 @@ TEST(LinuxArmConfig, ErrorsNameFileAndKey) {
   fails(edit("method = best", "method = kalman"),
         "arm.conf:4: node.method: 'kalman' is not imu_euler");
   fails(edit("units = 2", "units = 3"), "arm.conf:3: node.units: '3' is not 1 or 2");
+  fails(edit("units = 2\n", "units = 2\norient_filter = vqf\n"),
+        "arm.conf:4: node.orient_filter: 'vqf' is not madgwick or best");
   fails(edit("dw_irq = 23\n", ""), "arm.conf: missing key forearm.dw_irq");
   fails(edit("mpu_int = 17", "mpu_int = 2000"), "upper_arm.mpu_int: '2000' is not a GPIO line");
   fails(edit("0x0A04 = 0 3 2.5\n", ""),

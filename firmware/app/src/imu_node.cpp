@@ -7,6 +7,14 @@ namespace mpu = drivers::mpu9250;
 template <typename T>
 ImuNode<T>::ImuNode(mpu::Mpu9250& imu, hal::Gpio& gpio, hal::Clock& clock,
                     const ImuNodeParams& params, const kernels::MadgwickParams<T>& filter_params)
+    : unit_(imu, gpio, clock, params),
+      filter_(kernels::OrientFilterParams<T>{kernels::OrientFilterKind::kMadgwick, filter_params,
+                                             kernels::OrientEskfParams<T>{}}) {}
+
+template <typename T>
+ImuNode<T>::ImuNode(mpu::Mpu9250& imu, hal::Gpio& gpio, hal::Clock& clock,
+                    const ImuNodeParams& params,
+                    const kernels::OrientFilterParams<T>& filter_params)
     : unit_(imu, gpio, clock, params), filter_(filter_params) {}
 
 template <typename T>
@@ -34,8 +42,8 @@ TickResult ImuNode<T>::tick() {
     // Initial orientation from the first accelerometer + magnetometer sample (the first usable
     // one), as `host-sim orient` does; the tick that sets it reports it.
     Quat q0 = kernels::quat_identity<T>();
-    const bool ok = filter_.params().use_magnetometer ? kernels::quat_from_acc_mag(acc, mag, q0)
-                                                      : kernels::quat_from_acc(acc, q0);
+    const bool ok = filter_.use_magnetometer() ? kernels::quat_from_acc_mag(acc, mag, q0)
+                                               : kernels::quat_from_acc(acc, q0);
     if (!ok) return TickResult::kNoSample;
     filter_.reset(q0);
     oriented_ = true;

@@ -25,7 +25,8 @@
 //
 // Methods (ArmNodeParams::method; the paper's names):
 //   imu_euler, imu_rk4     ArmImuOnly (Madgwick eq. 7/20 or 8/21 per segment, positions through the
-//                          arm model)
+//                          arm model; ArmNodeParams::orient_filter puts OrientEskf in Madgwick's
+//                          place)
 //   uwb                    the paper's UWB EKF (eq. 22-26) per tag, its position held between
 //                          rounds, reported as the unit's position
 //   imu_uwb                the paper's IMU/UWB KF per segment (eq. 27-37) as written, fed the EKF's
@@ -54,6 +55,7 @@
 #include "bracelet/kernels/arm_imu_only.hpp"
 #include "bracelet/kernels/arm_model.hpp"
 #include "bracelet/kernels/imu_uwb.hpp"
+#include "bracelet/kernels/orient_filter.hpp"
 #include "bracelet/kernels/uwb_ekf.hpp"
 
 namespace bracelet::app {
@@ -127,7 +129,13 @@ struct ArmNodeParams {
   /// steps in one tick; a longer gap is counted in full but stepped over only this far.
   std::uint32_t max_lost_samples = 10;
   kernels::MadgwickParams<T> madgwick{};  ///< beta; integration is the method's
-  kernels::ImuUwbParams<T> imu_uwb{};     ///< fixes are the method's
+  /// The segment orientation filter of imu_euler and imu_rk4: Madgwick (the paper's, default) or
+  /// kBest, the project's OrientEskf in its place per unit (`orient_best`; sample period and
+  /// magnetometer use from here and `madgwick`). imu_euler and imu_rk4 are then the same.
+  /// imu_uwb* keep Madgwick (eq. 27's transition is Madgwick's integration); best has its own.
+  kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
+  kernels::OrientEskfParams<T> orient_best{};
+  kernels::ImuUwbParams<T> imu_uwb{};  ///< fixes are the method's
   kernels::UwbPaperParams<T> uwb{};
   kernels::ArmFusionParams<T> best{};
 };

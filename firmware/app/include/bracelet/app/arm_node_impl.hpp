@@ -32,6 +32,8 @@ k::ArmImuOnlyParams<T> imu_only_params(const ArmNodeParams<T>& p, const k::Vec3<
                                        const k::Vec3<T>& b_fa) {
   k::ArmImuOnlyParams<T> q;
   q.madgwick = madgwick_for(p);
+  q.filter = p.orient_filter;
+  q.eskf = p.orient_best;
   q.gyr_bias_ua_rad_s = b_ua;
   q.gyr_bias_fa_rad_s = b_fa;
   return q;
@@ -343,6 +345,10 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
   record_.t_us = t_us;
   record_.method = static_cast<std::uint8_t>(params_.method);
   record_.units = static_cast<std::uint8_t>(n_units_);
+  const bool orient_best =
+      params_.orient_filter == kernels::OrientFilterKind::kBest &&
+      (params_.method == ArmMethod::kImuEuler || params_.method == ArmMethod::kImuRk4);
+  if (orient_best) record_.flags |= kNodeOrientBest;
   Quat q[2] = {q_align_[0], q_align_[1]};
   V3 p[2] = {V3::Zero(), V3::Zero()}, var[2] = {V3::Zero(), V3::Zero()};
   bool has_cov = false;

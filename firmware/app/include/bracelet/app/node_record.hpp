@@ -46,6 +46,7 @@ enum UnitFlag : std::uint16_t {
 enum NodeFlag : std::uint16_t {
   kNodeRoundOverBudget = 1u << 0,  ///< a DS-TWR round did not end within its slot (continues)
   kNodeRoundSkipped = 1u << 1,     ///< a round was due while the previous one still ran
+  kNodeOrientBest = 1u << 2,  ///< imu_euler/imu_rk4 ran OrientEskf in Madgwick's place (setting)
 };
 
 struct UnitRecord {

@@ -33,6 +33,9 @@
 //   units = 2                   1 (upper arm only) | 2 (upper arm, forearm)        default 2
 //   method = imu_uwb_corrected  imu_euler | imu_rk4 | uwb | imu_uwb | imu_uwb_corrected | best
 //                               (best needs units = 2)               default imu_uwb_corrected
+//   orient_filter = madgwick    the orientation filter per unit of the imu loop and of the arm
+//                               loop's imu_euler / imu_rk4: madgwick (the paper's) | best (the
+//                               project's OrientEskf, kernels/orient_filter.hpp)  default madgwick
 //   [upper_arm], [forearm]      one section per unit (forearm only with units = 2); gpio.chip
 //                               holds every line
 //   mpu_spi_device = /dev/spidev0.0   spidev node of the unit's MPU-9250                (required)
@@ -92,6 +95,7 @@ struct NodeConfig {
   NodeLoop loop = NodeLoop::kImu;
   int units = 2;
   std::string method = "imu_uwb_corrected";  ///< checked with app::parse_arm_method
+  std::string orient_filter = "madgwick";    ///< checked with kernels::parse_orient_filter
   UnitConfig unit[2];                        ///< upper arm, forearm
   double shoulder_nominal_m[3] = {1.5, 1.5, 1.4};
   double ua_offset_m[3] = {0.04, 0.0, -0.24};

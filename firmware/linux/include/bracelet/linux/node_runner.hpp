@@ -25,6 +25,8 @@ struct RunOptions {
   const volatile std::sig_atomic_t* stop = nullptr;  ///< non-zero: finish the tick and stop
   std::uint64_t max_ticks = 0;                       ///< 0: no limit
   std::function<void()> after_init;                  ///< called once after a successful init
+  /// The IMU loop's orientation filter (node.orient_filter).
+  kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
 };
 
 struct RunSummary {
