@@ -85,6 +85,14 @@ bool set_param(kernels::ArmFusionParams<double>& p, const std::string& kv, std::
       return true;
     }
   }
+  if (name == "aux_period") {
+    if (!(v >= 1 && v <= 100 && v == static_cast<int>(v))) {
+      error = "--set aux_period=" + kv.substr(eq + 1) + ": expected an integer 1..100";
+      return false;
+    }
+    p.aux_period_ticks = static_cast<int>(v);
+    return true;
+  }
   if (name == "range_bias" || name == "acc_kin" || name == "mag" || name == "elbow" ||
       name == "acc_bias" || name == "mag_bias" || name == "gyr_scale") {
     bool& b = name == "range_bias"  ? p.estimate_range_bias

@@ -174,7 +174,10 @@ TEST_F(ArmFusionFilter, MagneticDisturbanceIsDetectedAndHeadingHeld) {
     extra.push_back(k::quat_to_rotmat<double>(s.q(t, 1)).transpose() *
                     V3(20.0 * std::clamp((t - 5.0) / 10.0, 0.0, 1.0), 0, 0));
   const RunOut o = run<double>(s, clean, params<double>(), 0.0, false, &extra);
-  EXPECT_GT(o.counters.mag_disturbed + o.counters.mag_gated, 500u);
+  // Counted per update window (aux_period_ticks samples): more than 5 s of the 15 s disturbed.
+  EXPECT_GT((o.counters.mag_disturbed + o.counters.mag_gated) *
+                static_cast<unsigned>(params<double>().aux_period_ticks),
+            500u);
   EXPECT_LT(o.heading_err_fa.back(), 0.05);
   EXPECT_LT(rms_err(s, clean, o.p_fa, 1, 5.0), 0.025);
 }
@@ -233,6 +236,56 @@ TEST_F(ArmFusionFilter, NonFiniteGyroSkipsThePropagation) {
   EXPECT_EQ(f.state().P, P0);
   EXPECT_FALSE(f.update_range(k::Segment::kForearm, 7, 1.0, 0.0));  // no such anchor
   EXPECT_EQ(f.state().counters.ranges_invalid, 1u);
+}
+
+TEST_F(ArmFusionFilter, WindowedUpdatesRunOncePerWindowOnItsLastTick) {
+  auto prm = params<double>();
+  prm.aux_period_ticks = 5;
+  k::ArmFusion<double> f(k::ArmParams<double>{}, prm);
+  f.reset(k::quat_identity<double>(), k::quat_identity<double>(), V3::Zero(), V3::Zero(),
+          V3(0.0, 20.0, -44.0));
+  f.set_window_end_in(3);  // the first window: 3 propagations
+  const V3 acc(0.0, 0.0, 9.81), mag(0.0, 20.0, -44.0);
+  int applied_at[12] = {};
+  for (int t = 1; t <= 12; ++t) {
+    f.propagate(V3::Zero(), V3::Zero());
+    const int a = f.update_accelerometer(k::Segment::kUpperArm, acc);
+    const bool m = f.update_magnetometer(k::Segment::kUpperArm, mag);
+    const bool e = f.update_elbow();
+    EXPECT_EQ(a > 0, m) << t;
+    EXPECT_EQ(m, e) << t;
+    applied_at[t - 1] = a;
+  }
+  for (int t = 1; t <= 12; ++t)
+    EXPECT_EQ(applied_at[t - 1] > 0, t == 3 || t == 8) << t;  // windows end at 3, then every 5
+  EXPECT_EQ(f.state().counters.acc_applied, 2u);
+  EXPECT_EQ(f.state().counters.mag_applied, 2u);
+  EXPECT_EQ(f.state().counters.elbow_applied, 2u);
+  // A disturbed sample spoils its window's heading update (counted once), not the tilt update.
+  for (int t = 13; t <= 18; ++t) {
+    f.propagate(V3::Zero(), V3::Zero());
+    f.update_accelerometer(k::Segment::kUpperArm, acc);
+    f.update_magnetometer(k::Segment::kUpperArm, t == 14 ? V3(mag * 1.5) : mag);
+  }
+  // Windows 9-13 (clean) and 14-18 (sample 14 disturbed).
+  EXPECT_EQ(f.state().counters.acc_applied, 4u);
+  EXPECT_EQ(f.state().counters.mag_applied, 3u);
+  EXPECT_EQ(f.state().counters.mag_disturbed, 1u);
+}
+
+TEST_F(ArmFusionFilter, WindowsOfFiveTicksTrackAsWellAsPerSampleUpdates) {
+  auto p1 = params<double>();
+  p1.aux_period_ticks = 1;
+  auto p5 = params<double>();
+  p5.aux_period_ticks = 5;
+  const RunOut o1 = run<double>(s, clean, p1, 0.0, false);
+  const RunOut o5 = run<double>(s, clean, p5, 0.0, false);
+  const double e1 = rms_err(s, clean, o1.p_fa, 1, 5.0), e5 = rms_err(s, clean, o5.p_fa, 1, 5.0);
+  EXPECT_LT(e5, 1.2 * e1 + 0.001) << "per sample " << e1 << ", windows " << e5;
+  EXPECT_LT(rms_err(s, clean, o5.p_ua, 0, 5.0), 1.2 * rms_err(s, clean, o1.p_ua, 0, 5.0) + 0.001);
+  EXPECT_EQ(o5.counters.numerical_faults, 0u);
+  // One tilt update per segment per window instead of one per tick.
+  EXPECT_LT(o5.counters.acc_applied * 4, o1.counters.acc_applied);
 }
 
 }  // namespace

@@ -143,6 +143,86 @@ TEST(ArmFusionModels, TiltJacobianMatchesFiniteDifferences) {
   }
 }
 
+// The windowed updates (aux_period_ticks): the models on the window's nav-frame means, with the
+// same nav-frame error applied to every sample of the window, against central differences.
+struct WindowSample {
+  Q4 q;
+  V3 f, a_lin, mag;
+};
+
+std::vector<WindowSample> window_samples(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<WindowSample> w;
+  Q4 q = random_quat(rng);
+  for (int i = 0; i < 5; ++i) {
+    q = k::quat_mul<double>(q, axis_angle(V3(n(rng), n(rng), n(rng)), 0.05));  // a moving arm
+    WindowSample s;
+    s.q = q;
+    s.f = k::quat_to_rotmat<double>(q).transpose() * V3(0, 0, 9.81) +
+          0.3 * V3(n(rng), n(rng), n(rng));
+    s.a_lin = 0.2 * V3(n(rng), n(rng), n(rng));
+    s.mag = k::quat_to_rotmat<double>(q).transpose() * V3(0.0, 28.7, -41.0) +
+            V3(n(rng), n(rng), n(rng));
+    w.push_back(s);
+  }
+  return w;
+}
+
+TEST(ArmFusionModels, WindowMeanModelsMatchFiniteDifferences) {
+  const V3 ba(0.05, -0.1, 0.08), bm(1.0, -2.0, 0.5);
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const auto win = window_samples(seed);
+    // Means at the error e = (dth, db): dth on every sample's orientation, db on the bias.
+    auto means = [&](const V3& dth, const V3& db, bool mag, V3& w, V3& v, Eigen::Matrix3d& C) {
+      w.setZero();
+      v.setZero();
+      C.setZero();
+      for (const WindowSample& s : win) {
+        const Eigen::Matrix3d Ck =
+            k::quat_to_rotmat<double>(k::quat_mul<double>(k::fusion_quat_exp<double>(dth), s.q));
+        const V3 wk = Ck * (mag ? V3(s.mag - bm - db) : V3(s.f - ba - db));
+        w += wk;
+        v += mag ? wk : V3(wk - s.a_lin);
+        C += Ck;
+      }
+      w /= static_cast<double>(win.size());
+      v /= static_cast<double>(win.size());
+      C /= static_cast<double>(win.size());
+    };
+    V3 w, v;
+    Eigen::Matrix3d C;
+    const double eps = 1e-6;
+    for (k::Segment seg : {k::Segment::kUpperArm, k::Segment::kForearm}) {
+      for (int c = 0; c < 3; ++c) {  // 0, 1: tilt components; 2: heading
+        const bool mag = c == 2;
+        means(V3::Zero(), V3::Zero(), mag, w, v, C);
+        const auto m = mag ? k::fusion_heading_model_nav(seg, w, C, 1e-2)
+                           : k::fusion_tilt_model_nav(seg, w, v, C, c, 1e-3);
+        ASSERT_TRUE(m.valid);
+        auto pred = [&](const V3& dth, const V3& db) {
+          V3 ww, vv;
+          Eigen::Matrix3d CC;
+          means(dth, db, mag, ww, vv, CC);
+          return mag ? k::fusion_heading_model_nav(seg, ww, CC, 1e-2).predicted
+                     : k::fusion_tilt_model_nav(seg, ww, vv, CC, c, 1e-3).predicted;
+        };
+        const int a = I::att(seg), b = mag ? I::mag_bias(seg) : I::acc_bias(seg);
+        for (int i = 0; i < 3; ++i) {
+          const V3 d = V3::Unit(i) * eps;
+          const double dn_att = (pred(d, V3::Zero()) - pred(-d, V3::Zero())) / (2 * eps);
+          const double dn_b = (pred(V3::Zero(), d) - pred(V3::Zero(), -d)) / (2 * eps);
+          // Heading: only the z attitude column is the model's (x and y left zero on purpose).
+          if (!mag || i == 2) {
+            EXPECT_NEAR(m.H(a + i), dn_att, 1e-7) << c << " att " << i;
+          }
+          EXPECT_NEAR(m.H(b + i), dn_b, 1e-7) << c << " bias " << i;
+        }
+      }
+    }
+  }
+}
+
 TEST(ArmFusionModels, TiltModelIsZeroForTheTrueOrientation) {
   const Q4 q = axis_angle(V3(1, 2, -1), 0.9);
   Nom x;
@@ -250,6 +330,47 @@ TEST(ArmFusionModels, PropagationTransitionMatchesFiniteDifferences) {
   }
 }
 
+TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
+  std::mt19937 rng(13);
+  std::normal_distribution<double> n(0, 1);
+  const k::ArmParams<double> arm{};
+  constexpr int N = k::kArmFusionN;
+  for (const bool scale : {true, false}) {
+    k::ArmFusionParams<double> prm{};
+    prm.estimate_gyr_scale = scale;
+    k::ArmFusion<double> f(arm, prm);
+    f.state().x = random_state(rng);
+    f.state().gyr_prev_ua_rad_s = V3(0.3, -1.0, 0.5);
+    f.state().gyr_prev_fa_rad_s = V3(-0.2, 0.4, 1.1);
+    f.state().has_prev_gyr = true;
+    Eigen::Matrix<double, N, N> A;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) A(i, j) = n(rng);
+    k::FusionMat<double> P0 = A * A.transpose() * 0.01;
+    if (!scale) {  // what the filter holds without scale estimation: zero scale rows and columns
+      P0.middleRows<6>(I::kGyrScaleUa).setZero();
+      P0.middleCols<6>(I::kGyrScaleUa).setZero();
+    }
+    f.state().P = P0;
+    // Q: the diagonal the propagation adds, measured on a zero P.
+    k::ArmFusion<double> fq(arm, prm);
+    fq.state() = f.state();
+    fq.state().P.setZero();
+    fq.propagate(V3(0.5, 0.2, -0.7), V3(1.0, -0.3, 0.2));
+    k::ArmFusionTransition<double> F;
+    f.propagate(V3(0.5, 0.2, -0.7), V3(1.0, -0.3, 0.2), &F);
+    k::FusionMat<double> Fa = k::FusionMat<double>::Identity();
+    Fa.block<3, 3>(I::kAttUa, I::kBiasUa) = F.F_att_bias_ua;
+    Fa.block<3, 3>(I::kAttFa, I::kBiasFa) = F.F_att_bias_fa;
+    Fa.block<3, 3>(I::kAttUa, I::kGyrScaleUa) = F.F_att_scale_ua;
+    Fa.block<3, 3>(I::kAttFa, I::kGyrScaleFa) = F.F_att_scale_fa;
+    const k::FusionMat<double> want = Fa * P0 * Fa.transpose() + fq.state().P;
+    EXPECT_LT((f.state().P - want).norm(), 1e-14 * want.norm()) << scale;
+    EXPECT_EQ((f.state().P - f.state().P.transpose()).norm(), 0.0) << scale;
+    EXPECT_GT(fq.state().P.diagonal().minCoeff(), -1e-300);
+  }
+}
+
 TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0, 1);
@@ -283,6 +404,54 @@ TEST(ArmFusionModels, RankOneJosephEqualsTheSharedJosephUpdate) {
     EXPECT_LT((P1 - P2).norm(), 1e-12 * P.norm());
     EXPECT_LT((P1 - P1.transpose()).norm(), 1e-15);
   }
+}
+
+TEST(ArmFusionModels, TheFiltersSparseUpdateEqualsTheJosephForm) {
+  std::mt19937 rng(12);
+  std::normal_distribution<double> n(0, 1);
+  constexpr int N = k::kArmFusionN;
+  for (int t = 0; t < 10; ++t) {
+    Eigen::Matrix<double, N, N> A;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) A(i, j) = n(rng);
+    const Eigen::Matrix<double, N, N> P =
+        A * A.transpose() * 0.01 + Eigen::Matrix<double, N, N>::Identity() * 1e-4;
+    Eigen::Matrix<double, 1, N> h = Eigen::Matrix<double, 1, N>::Zero();
+    for (int i = 0; i < 6; ++i) h(static_cast<int>(rng() % N)) = n(rng);
+    const double y = n(rng), r = 0.01 + 0.01 * std::abs(n(rng));
+    Eigen::Matrix<double, N, 1> x1 = Eigen::Matrix<double, N, 1>::Zero(), x2 = x1;
+    Eigen::Matrix<double, N, N> P1 = P, P2 = P;
+    const Eigen::Matrix<double, N, 1> ph = P * h.transpose();
+    const double s = h.dot(ph.transpose()) + r;
+    ASSERT_EQ((k::fusion_rank1_update<double, N>(x1, P1, ph, s, y)), k::UwbUpdateStatus::kApplied);
+    ASSERT_EQ((k::joseph_update<double, N>(x2, P2, h, y, r)), k::UwbUpdateStatus::kApplied);
+    EXPECT_LT((x1 - x2).norm(), 1e-12);
+    EXPECT_LT((P1 - P2).norm(), 1e-12 * P.norm());
+    EXPECT_EQ((P1 - P1.transpose()).norm(), 0.0);  // mirrored: exactly symmetric
+  }
+}
+
+TEST(ArmFusionModels, TheSparseUpdateRejectsBadInputAndLeavesStateUntouched) {
+  constexpr int N = k::kArmFusionN;
+  Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
+  Eigen::Matrix<double, N, N> P = Eigen::Matrix<double, N, N>::Identity();
+  Eigen::Matrix<double, N, 1> ph = Eigen::Matrix<double, N, 1>::Zero();
+  ph(0) = 1;
+  const auto P0 = P;
+  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 2.0, std::nan(""))),
+            k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 0.0, 1.0)),
+            k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, -1.0, 1.0)),
+            k::UwbUpdateStatus::kNumericalFault);
+  // s smaller than h P h^T (a negative r): the new P(0,0) = 1 - 1/0.5 < 0, rejected before writing.
+  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 0.5, 1.0)),
+            k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ(P, P0);
+  EXPECT_EQ(x.norm(), 0.0);
+  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 2.0, 1.0)), k::UwbUpdateStatus::kApplied);
+  EXPECT_DOUBLE_EQ(P(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(x(0), 0.5);
 }
 
 TEST(ArmFusionModels, RankOneJosephRejectsBadInputAndLeavesStateUntouched) {

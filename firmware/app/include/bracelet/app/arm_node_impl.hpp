@@ -273,6 +273,18 @@ void ArmNode<T>::start_filters() {
       best_.state().gyr_prev_ua_rad_s = sample_[0].gyr_rad_s;
       best_.state().gyr_prev_fa_rad_s = sample_[1].gyr_rad_s;
       best_.state().has_prev_gyr = true;
+      {
+        // End the filter's accelerometer / magnetometer / elbow windows (aux_period_ticks) two
+        // ticks after a round slot, never in one: the worst tick then carries either ranges or
+        // the window's updates. The first propagation comes with the next tick.
+        const std::int64_t p = params_.best.aux_period_ticks;
+        if (p > 1) {
+          const std::int64_t end_phase = (params_.uwb_phase_ticks[0] + 2) % p;
+          const std::int64_t next = static_cast<std::int64_t>(tick_) + 1;
+          const std::int64_t n = ((end_phase - next) % p + p) % p + 1;
+          best_.set_window_end_in(static_cast<int>(n));
+        }
+      }
       break;
     }
     case ArmMethod::kUwb:

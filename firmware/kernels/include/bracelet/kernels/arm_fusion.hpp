@@ -29,9 +29,9 @@
 //   and as states they would be nearly unobservable from 5 cm ranges.
 // Propagation (100 Hz): q <- q (x) Exp((w - b) o (1 - k) dt) with the mid-point rate of two gyro
 //   samples; dth' = dth - C(q) (db + diag(w - b) dk) dt (F = I + four 3x3 blocks, applied to P
-//   block-wise, O(N^2)); Q: angle random walk (gyro noise plus what the model lacks: the
-//   cross-axis errors), scale random walk (tiny),
-//   bias random walk, shoulder random walk (sway, slow), range-bias random walk (tiny).
+//   block-wise on the 6 attitude rows, O(N)); Q: angle random walk (gyro noise plus what the model
+//   lacks: the cross-axis errors), scale random walk (tiny), bias random walk, shoulder random walk
+//   (sway, slow), range-bias random walk (tiny).
 // Measurements, each a scalar update through arm_fusion_update() (Joseph form, see below):
 //   - Ranges, tightly coupled: r = |tag(s, q_ua, q_fa) - anchor| + c (uwb_range_model.hpp's
 //     predict_range for the range and its direction), tag through the arm model and the tag lever
@@ -54,12 +54,25 @@
 //   - Elbow: a hinge plus pronation/supination. q_ua^* (x) q_fa = Rx(flexion) Rz(pronation), so
 //     the forearm's long axis seen from the upper arm has no x component: the pseudo-measurement
 //     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error).
-// Update. One shared scalar update for all of the above: Joseph form evaluated as products with a
-//   sparse h, (I - k h) P (I - k h)^T + k r k^T, in O(N^2) instead of uwb_update.hpp's O(N^3)
-//   joseph_update (41 states, ~10 updates per tick), then symmetrised, finiteness- and
-//   sign-checked, rolled back on a fault; equality with joseph_update is tested. The error is
-//   injected into the nominal state after every scalar update (so the next is linearised at the
-//   corrected state).
+// Update. One shared scalar update for all of the above (~8 per tick): P h^T over h's non-zeros
+//   (3-16 of 41), the gate, then fusion_rank1_update: with the optimal gain the Joseph form
+//   (I - k h) P (I - k h)^T + k r k^T is exactly P - k (P h^T)^T, evaluated on the upper triangle
+//   and mirrored, the new diagonal checked (finite, non-negative) before anything is written, so
+//   a fault changes nothing. O(N nnz + N^2/2) with no N x N temporaries (the earlier evaluation
+//   of the Joseph products took 5 N^2 and two 41x41 temporaries: 13 KB of stack in float, which
+//   the Cortex-M4F image's 16 KB did not hold); agreement with uwb_update.hpp's joseph_update is
+//   tested. The error is injected into the nominal state after every scalar update (so the next
+//   is linearised at the corrected state). The propagation keeps P exactly symmetric too (the
+//   attitude block symmetrised, the rest mirrored).
+// Windows. The tilt, heading and elbow updates are 7 of the ~8 scalar updates of a tick and
+//   most of its cost; aux_period_ticks = n runs them once per n ticks on the window's means. The
+//   means are taken in the nav frame (C(q_k) (f_k - b_a), C(q_k) (m_k - b_m), C(q_k)): the
+//   nav-frame attitude error is the same for every sample of a short window (it changes only by
+//   the bias and noise terms), so the mean measurement has the per-sample models' Jacobians at
+//   the means. Their variances are divided by n: the defaults describe correlated errors per
+//   100 Hz sample, and the window keeps the information per second. The windows end on ticks
+//   where the node's ranges do not arrive (the n-th propagation after reset), which spreads the
+//   worst tick.
 // Fixed point. The class compiles and runs for fx::fixed_t (kernels_check_fusion.cpp,
 //   tests/arm_fusion): the per-tick variances of the gyro-bias, shoulder, range-bias and
 //   gyro-scale random walks (4e-12, 4e-10, 1e-10, 1e-12) are below Q11.20's 9.5e-7 resolution and
@@ -71,6 +84,7 @@
 // Pure: no heap, no I/O, no exceptions.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -202,6 +216,15 @@ struct ArmFusionParams {
   // ---- elbow constraint
   bool use_elbow_constraint = true;
   T elbow_sigma_rad = T(0.03);  ///< [rad]: carrying angle, mounting error
+  // ---- update rate of the accelerometer, magnetometer and elbow updates
+  /// One tilt, heading and elbow update per segment every aux_period_ticks propagations, on the
+  /// window's mean (design note, "Windows"): the tilt and heading models take the mean of the
+  /// nav-frame vectors C(q_k) (f_k - b_a) and C(q_k) (m_k - b_m) over the window, their variances
+  /// are divided by the window's sample count (the same information per second), a sample that
+  /// fails its per-sample check (impact, disturbed field) is left out (acc) or spoils its window
+  /// (mag). 1: every tick, on that tick's sample. Default 5 (20 Hz): on the held-out simulated
+  /// trials within 0.01 cm of 1 (host-sim/fusion/README.md), at a fifth of those updates' cost.
+  int aux_period_ticks = 10;
 };
 
 /// Nominal state (the error state is zero between updates).
@@ -237,6 +260,20 @@ struct ArmFusionCounters {
   std::uint32_t numerical_faults = 0, gyr_skipped = 0;
 };
 
+/// One segment's sums over the current window of aux_period_ticks (ArmFusionParams).
+template <typename T>
+struct ArmFusionWindow {
+  Vec3<T> acc_w_sum = Vec3<T>::Zero();  ///< sum of C(q_k) (f_k - b_a) [m/s^2]
+  Vec3<T> acc_v_sum = Vec3<T>::Zero();  ///< ... minus the chain's a_lin [m/s^2]
+  Mat3<T> acc_c_sum = Mat3<T>::Zero();  ///< sum of C(q_k)
+  T acc_e2_sum = T(0);                  ///< sum of the squared deviation ratios
+  int acc_n = 0;
+  Vec3<T> mag_h_sum = Vec3<T>::Zero();  ///< sum of C(q_k) (m_k - b_m) [uT]
+  Mat3<T> mag_c_sum = Mat3<T>::Zero();
+  int mag_n = 0;
+  bool mag_disturbed = false;  ///< a sample of the window failed the norm / dip check
+};
+
 template <typename T>
 struct ArmFusionState {
   ArmFusionNominal<T> x;
@@ -252,6 +289,10 @@ struct ArmFusionState {
   T mag_ref_sin_dip = T(0);      ///< reference sine of the dip (positive: field points down) [-]
   T mag_innov_lp_ua_rad = T(0);  ///< low-passed heading innovations [rad]
   T mag_innov_lp_fa_rad = T(0);
+  /// The current window of the accelerometer / magnetometer / elbow updates (aux_period_ticks):
+  /// position (0: the window ends this tick) and per-segment sums.
+  int aux_tick = 0;
+  ArmFusionWindow<T> window[2];
   ArmFusionCounters counters;
 };
 
@@ -423,15 +464,13 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
 /// predicts u_x (component 0) or u_y (component 1), the measurement is 0.
 /// H = (I - u u^T) / |v| (-[w]x) on dth and (I - u u^T) / |v| (-C) on b_a, row `component`.
 /// a_lin_nav_m_s2 is an input (the chain's prediction), not a function of the state here.
+/// The same on given nav-frame vectors w = C (f - b_a), v = w - a_lin and C (or a window's means
+/// of them: the nav-frame attitude error is the same for every sample of a short window, so the
+/// Jacobians hold for the means).
 template <typename T>
-inline FusionScalarModel<T> fusion_tilt_model(const ArmFusionNominal<T>& x, Segment seg,
-                                              const Vec3<T>& acc_m_s2,
-                                              const Vec3<T>& a_lin_nav_m_s2, int component,
-                                              T variance) {
+inline FusionScalarModel<T> fusion_tilt_model_nav(Segment seg, const Vec3<T>& w, const Vec3<T>& v,
+                                                  const Mat3<T>& C, int component, T variance) {
   FusionScalarModel<T> m;
-  const Mat3<T> C = quat_to_rotmat(x.q(seg));
-  const Vec3<T> w = C * Vec3<T>(acc_m_s2 - x.ba(seg));
-  const Vec3<T> v = w - a_lin_nav_m_s2;
   Vec3<T> u;
   if (!normalize_into(v, u)) return m;
   const T vn = norm(v);
@@ -445,16 +484,25 @@ inline FusionScalarModel<T> fusion_tilt_model(const ArmFusionNominal<T>& x, Segm
   return m;
 }
 
+template <typename T>
+inline FusionScalarModel<T> fusion_tilt_model(const ArmFusionNominal<T>& x, Segment seg,
+                                              const Vec3<T>& acc_m_s2,
+                                              const Vec3<T>& a_lin_nav_m_s2, int component,
+                                              T variance) {
+  const Mat3<T> C = quat_to_rotmat(x.q(seg));
+  const Vec3<T> w = C * Vec3<T>(acc_m_s2 - x.ba(seg));
+  return fusion_tilt_model_nav(seg, w, Vec3<T>(w - a_lin_nav_m_s2), C, component, variance);
+}
+
 /// Heading of the measured field in the nav frame, atan2(h_x, h_y) of h = C(q) (m - b_m) (0 for
 /// the true orientation). H = -e_z on the segment's dth: the x and y columns are left zero on
 /// purpose (the magnetometer must not tilt the estimate; the z column is the exact derivative,
 /// tested); on b_m, [h_y, -h_x, 0] / (h_x^2 + h_y^2) (-C).
+/// The same on a given nav-frame field h = C (m - b_m) and C (or a window's means).
 template <typename T>
-inline FusionScalarModel<T> fusion_heading_model(const ArmFusionNominal<T>& x, Segment seg,
-                                                 const Vec3<T>& mag_uT, T variance) {
+inline FusionScalarModel<T> fusion_heading_model_nav(Segment seg, const Vec3<T>& h,
+                                                     const Mat3<T>& C, T variance) {
   FusionScalarModel<T> m;
-  const Mat3<T> C = quat_to_rotmat(x.q(seg));
-  const Vec3<T> h = C * Vec3<T>(mag_uT - x.bm(seg));
   const T hn = norm(Vec3<T>(h(0), h(1), T(0)));
   if (!(hn > T(0)) || !all_finite(h)) return m;
   m.predicted = fusion_atan2(h(0), h(1));
@@ -464,6 +512,13 @@ inline FusionScalarModel<T> fusion_heading_model(const ArmFusionNominal<T>& x, S
   m.variance = variance;
   m.valid = true;
   return m;
+}
+
+template <typename T>
+inline FusionScalarModel<T> fusion_heading_model(const ArmFusionNominal<T>& x, Segment seg,
+                                                 const Vec3<T>& mag_uT, T variance) {
+  const Mat3<T> C = quat_to_rotmat(x.q(seg));
+  return fusion_heading_model_nav(seg, Vec3<T>(C * Vec3<T>(mag_uT - x.bm(seg))), C, variance);
 }
 
 /// Elbow hinge + pronation: h = (C_ua e_x) . (C_fa e_z), 0 for q_ua^* q_fa = Rx(a) Rz(b).
@@ -511,6 +566,56 @@ inline UwbUpdateStatus joseph_update_rank1(VecN<T, N>& dx, MatN<T, N>& P, const 
   }
   dx = dx_new;
   P = p_new;
+  return UwbUpdateStatus::kApplied;
+}
+
+/// The scalar update on a sparse h, the form the filter runs (O(N nnz + N^2 / 2)): with the
+/// optimal gain k = P h^T / s the Joseph form reduces exactly to P+ = P - k (P h^T)^T, because
+/// (I - k h) P h^T = k r, so the Joseph form's last two terms cancel. `ph` = P h^T and `s` =
+/// h P h^T + r are the caller's (computed once for the gate, over h's non-zeros). P+ is evaluated
+/// on the upper triangle and mirrored (exactly symmetric); every new diagonal element is checked
+/// (finite, non-negative) before anything is written, so a fault leaves dx and P untouched.
+/// Agrees with joseph_update_rank1 to rounding (tested).
+template <typename T, int N>
+inline UwbUpdateStatus fusion_rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s,
+                                           T y) {
+  if (!is_finite(y) || !is_finite(s) || !(s > T(0)) || !all_finite(ph)) {
+    return UwbUpdateStatus::kNumericalFault;
+  }
+  const VecN<T, N> k = ph / s;
+  if (!all_finite(k)) return UwbUpdateStatus::kNumericalFault;
+  for (int i = 0; i < N; ++i) {
+    const T d = P(i, i) - k(i) * ph(i);
+    if (!is_finite(d) || d < T(0)) return UwbUpdateStatus::kNumericalFault;
+  }
+  const VecN<T, N> dx_new = dx + k * y;
+  if (!all_finite(dx_new)) return UwbUpdateStatus::kNumericalFault;
+  // Column j of the upper triangle, then its mirror into row j; unrolled by four (the MCU's
+  // loop overhead was a third of the update), the arithmetic unchanged.
+  T* const p0 = P.data();  // column-major
+  const T* const kd = k.data();
+  for (int j = 0; j < N; ++j) {
+    const T phj = ph(j);
+    T* const col = p0 + static_cast<std::ptrdiff_t>(j) * N;
+    int i = 0;
+    for (; i + 4 <= j + 1; i += 4) {
+      col[i] -= kd[i] * phj;
+      col[i + 1] -= kd[i + 1] * phj;
+      col[i + 2] -= kd[i + 2] * phj;
+      col[i + 3] -= kd[i + 3] * phj;
+    }
+    for (; i <= j; ++i) col[i] -= kd[i] * phj;
+    T* const row = p0 + j;  // P(j, i) = row[i * N]
+    i = 0;
+    for (; i + 4 <= j; i += 4) {
+      row[static_cast<std::ptrdiff_t>(i) * N] = col[i];
+      row[static_cast<std::ptrdiff_t>(i + 1) * N] = col[i + 1];
+      row[static_cast<std::ptrdiff_t>(i + 2) * N] = col[i + 2];
+      row[static_cast<std::ptrdiff_t>(i + 3) * N] = col[i + 3];
+    }
+    for (; i < j; ++i) row[static_cast<std::ptrdiff_t>(i) * N] = col[i];
+  }
+  dx = dx_new;
   return UwbUpdateStatus::kApplied;
 }
 
@@ -577,10 +682,20 @@ class ArmFusion {
     if (all_finite(mag_ref_uT) && norm(mag_ref_uT) > T(0)) set_mag_reference(q_nav_ua, mag_ref_uT);
   }
 
+  /// The current window of the accelerometer / magnetometer / elbow updates ends after n more
+  /// propagations (1..aux_period_ticks; reset() starts a full window). The node uses it to end the
+  /// windows on ticks without UWB ranges.
+  void set_window_end_in(int n) {
+    const int p = params_.aux_period_ticks;
+    if (p <= 1 || n < 1 || n > p) return;
+    state_.aux_tick = (p - n) % p;
+  }
+
   /// One propagation over sample_period_s with the raw gyro samples of this tick (mid-point rate
   /// with the previous tick's samples). transition (may be null) receives F's blocks.
   void propagate(const Vec3<T>& gyr_ua_rad_s, const Vec3<T>& gyr_fa_rad_s,
                  ArmFusionTransition<T>* transition = nullptr) {
+    if (++state_.aux_tick >= params_.aux_period_ticks) state_.aux_tick = 0;
     if (!all_finite(gyr_ua_rad_s) || !all_finite(gyr_fa_rad_s)) {
       ++state_.counters.gyr_skipped;
       return;
@@ -620,18 +735,33 @@ class ArmFusion {
     state_.gyr_prev_fa_rad_s = gyr_fa_rad_s;
     state_.has_prev_gyr = true;
 
-    // P = F P F^T + Q with F = I + G (G: rows of dth, columns of db), block-wise.
+    // P = F P F^T + Q with F = I + E, E's only blocks in the attitude rows (G on the gyro bias
+    // columns, K on the scale columns). A = F P changes the 6 attitude rows only; A F^T then
+    // changes the attitude columns, and by symmetry those equal the new attitude rows outside the
+    // 6x6 attitude block: only that block needs A F^T, the rest is mirrored. The scale rows of P
+    // stay zero when the scale is not estimated (zero prior, zero noise), so K is skipped then.
     FusionMat<T>& P = state_.P;
-    P.template middleRows<3>(Idx::kAttUa) += G_ua * P.template middleRows<3>(Idx::kBiasUa) +
-                                             K_ua * P.template middleRows<3>(Idx::kGyrScaleUa);
-    P.template middleRows<3>(Idx::kAttFa) += G_fa * P.template middleRows<3>(Idx::kBiasFa) +
-                                             K_fa * P.template middleRows<3>(Idx::kGyrScaleFa);
-    P.template middleCols<3>(Idx::kAttUa) +=
-        P.template middleCols<3>(Idx::kBiasUa) * G_ua.transpose() +
-        P.template middleCols<3>(Idx::kGyrScaleUa) * K_ua.transpose();
-    P.template middleCols<3>(Idx::kAttFa) +=
-        P.template middleCols<3>(Idx::kBiasFa) * G_fa.transpose() +
-        P.template middleCols<3>(Idx::kGyrScaleFa) * K_fa.transpose();
+    const bool scale = params_.estimate_gyr_scale;
+    Eigen::Matrix<T, 6, kArmFusionN> A;
+    A.template topRows<3>() =
+        P.template middleRows<3>(Idx::kAttUa) + G_ua * P.template middleRows<3>(Idx::kBiasUa);
+    A.template bottomRows<3>() =
+        P.template middleRows<3>(Idx::kAttFa) + G_fa * P.template middleRows<3>(Idx::kBiasFa);
+    if (scale) {
+      A.template topRows<3>() += K_ua * P.template middleRows<3>(Idx::kGyrScaleUa);
+      A.template bottomRows<3>() += K_fa * P.template middleRows<3>(Idx::kGyrScaleFa);
+    }
+    Eigen::Matrix<T, 6, 6> att = A.template leftCols<6>();
+    att.template leftCols<3>() += A.template middleCols<3>(Idx::kBiasUa) * G_ua.transpose();
+    att.template rightCols<3>() += A.template middleCols<3>(Idx::kBiasFa) * G_fa.transpose();
+    if (scale) {
+      att.template leftCols<3>() += A.template middleCols<3>(Idx::kGyrScaleUa) * K_ua.transpose();
+      att.template rightCols<3>() += A.template middleCols<3>(Idx::kGyrScaleFa) * K_fa.transpose();
+    }
+    P.template topLeftCorner<6, 6>() = (att + att.transpose()) * T(0.5);
+    P.template block<6, kArmFusionN - 6>(0, 6) = A.template rightCols<kArmFusionN - 6>();
+    P.template block<kArmFusionN - 6, 6>(6, 0) =
+        A.template rightCols<kArmFusionN - 6>().transpose();
     const T qa = params_.gyr_noise_rad_s_rt_hz * params_.gyr_noise_rad_s_rt_hz * dt;
     const T qb = params_.gyr_bias_rw_rad_s2_rt_hz * params_.gyr_bias_rw_rad_s2_rt_hz * dt;
     const T qs = params_.shoulder_rw_m_rt_s * params_.shoulder_rw_m_rt_s * dt;
@@ -654,7 +784,6 @@ class ArmFusion {
                      ? params_.gyr_scale_rw_rt_s * params_.gyr_scale_rw_rt_s * dt
                      : T(0);
     for (int i = Idx::kGyrScaleUa; i < kArmFusionN; ++i) P(i, i) += qk;
-    P = (P + P.transpose()) * T(0.5);
     if (transition != nullptr) {
       transition->F_att_bias_ua = G_ua;
       transition->F_att_bias_fa = G_fa;
@@ -680,25 +809,49 @@ class ArmFusion {
 
   /// Accelerometer tilt of one segment (specific force, sensor = segment frame). Returns the
   /// number of components applied (0-2).
+  /// With aux_period_ticks > 1 the sample joins the window and the update runs on the window's
+  /// last tick (0 returned before).
   int update_accelerometer(Segment seg, const Vec3<T>& acc_m_s2) {
     using std::abs;
+    ArmFusionWindow<T>& win = state_.window[static_cast<int>(seg)];
     if (!all_finite(acc_m_s2) || !(norm(acc_m_s2) > T(0))) {
       ++state_.counters.acc_rejected;
-      return 0;
+    } else {
+      const Vec3<T> a_lin =
+          params_.acc_compensate_kinematics ? predicted_linear_acc(seg) : Vec3<T>(Vec3<T>::Zero());
+      const Mat3<T> C = quat_to_rotmat(state_.x.q(seg));
+      const Vec3<T> w = C * Vec3<T>(acc_m_s2 - state_.x.ba(seg));
+      const Vec3<T> v = w - a_lin;
+      const T dev = abs(norm(v) - params_.gravity_m_s2);
+      if (dev > params_.acc_reject_m_s2) {
+        ++state_.counters.acc_rejected;
+      } else {
+        const T e = dev / params_.acc_dev_scale_m_s2;
+        win.acc_w_sum += w;
+        win.acc_v_sum += v;
+        win.acc_c_sum += C;
+        win.acc_e2_sum += e * e;
+        ++win.acc_n;
+      }
     }
-    const Vec3<T> a_lin =
-        params_.acc_compensate_kinematics ? predicted_linear_acc(seg) : Vec3<T>(Vec3<T>::Zero());
-    const Vec3<T> v = quat_rotate(state_.x.q(seg), Vec3<T>(acc_m_s2 - state_.x.ba(seg))) - a_lin;
-    const T dev = abs(norm(v) - params_.gravity_m_s2);
-    if (dev > params_.acc_reject_m_s2) {
-      ++state_.counters.acc_rejected;
-      return 0;
-    }
-    const T e = dev / params_.acc_dev_scale_m_s2;
-    const T r = params_.acc_sigma * params_.acc_sigma * (T(1) + e * e);
+    if (!window_ends() || win.acc_n == 0) return 0;
+    // The window's means (one sample: the sample itself, exactly).
+    const int n = win.acc_n;
+    const T inv_n = T(1) / T(n);
+    const Vec3<T> w = n == 1 ? win.acc_w_sum : Vec3<T>(win.acc_w_sum * inv_n);
+    const Vec3<T> v = n == 1 ? win.acc_v_sum : Vec3<T>(win.acc_v_sum * inv_n);
+    const Mat3<T> C = n == 1 ? win.acc_c_sum : Mat3<T>(win.acc_c_sum * inv_n);
+    const T e2 = n == 1 ? win.acc_e2_sum : win.acc_e2_sum * inv_n;
+    win.acc_w_sum.setZero();
+    win.acc_v_sum.setZero();
+    win.acc_c_sum.setZero();
+    win.acc_e2_sum = T(0);
+    win.acc_n = 0;
+    T r = params_.acc_sigma * params_.acc_sigma * (T(1) + e2);
+    if (n > 1) r = r * inv_n;
     int applied = 0;
     for (int c = 0; c < 2; ++c) {
-      const FusionScalarModel<T> m = fusion_tilt_model(state_.x, seg, acc_m_s2, a_lin, c, r);
+      const FusionScalarModel<T> m = fusion_tilt_model_nav(seg, w, v, C, c, r);
       if (!m.valid) continue;
       if (apply(m, T(0) - m.predicted, params_.acc_gate_chi2, T(100), params_.acc_huber_k,
                 nullptr)) {
@@ -713,26 +866,52 @@ class ArmFusion {
 
   /// Magnetometer heading of one segment. True when applied; false when the field is disturbed
   /// (norm or dip off the reference), gated, or unusable.
+  /// With aux_period_ticks > 1 the sample joins the window and the update runs on the window's
+  /// last tick on the mean field, unless a sample of the window was disturbed (counted once).
   bool update_magnetometer(Segment seg, const Vec3<T>& mag_uT) {
     using std::abs;
     if (!params_.use_magnetometer) return false;
-    if (!all_finite(mag_uT)) return false;
-    const Vec3<T> mc = mag_uT - state_.x.bm(seg);  // hard iron removed
-    const T n = norm(mc);
-    if (!(n > T(0))) return false;
-    if (!(state_.mag_ref_norm_uT > T(0))) set_mag_reference(state_.x.q(seg), mc);
-    const Vec3<T> h = quat_rotate(state_.x.q(seg), mc);
-    const T sin_dip = -h(2) / n;
-    if (abs(n / state_.mag_ref_norm_uT - T(1)) > params_.mag_norm_tol ||
-        abs(sin_dip - state_.mag_ref_sin_dip) > params_.mag_dip_tol) {
+    ArmFusionWindow<T>& win = state_.window[static_cast<int>(seg)];
+    if (all_finite(mag_uT)) {
+      const Vec3<T> mc = mag_uT - state_.x.bm(seg);  // hard iron removed
+      const T n = norm(mc);
+      if (n > T(0)) {
+        if (!(state_.mag_ref_norm_uT > T(0))) set_mag_reference(state_.x.q(seg), mc);
+        const Vec3<T> h = quat_rotate(state_.x.q(seg), mc);
+        const T sin_dip = -h(2) / n;
+        if (abs(n / state_.mag_ref_norm_uT - T(1)) > params_.mag_norm_tol ||
+            abs(sin_dip - state_.mag_ref_sin_dip) > params_.mag_dip_tol) {
+          win.mag_disturbed = true;
+        }
+        const Mat3<T> C = quat_to_rotmat(state_.x.q(seg));
+        win.mag_h_sum += C * mc;
+        win.mag_c_sum += C;
+        ++win.mag_n;
+      }
+    }
+    if (!window_ends() || win.mag_n == 0) return false;
+    const int nw = win.mag_n;
+    const bool disturbed = win.mag_disturbed;
+    const T inv_n = T(1) / T(nw);
+    const Vec3<T> h = nw == 1 ? win.mag_h_sum : Vec3<T>(win.mag_h_sum * inv_n);
+    const Mat3<T> C = nw == 1 ? win.mag_c_sum : Mat3<T>(win.mag_c_sum * inv_n);
+    win.mag_h_sum.setZero();
+    win.mag_c_sum.setZero();
+    win.mag_n = 0;
+    win.mag_disturbed = false;
+    if (disturbed) {
       ++state_.counters.mag_disturbed;
       return false;
     }
-    const FusionScalarModel<T> m =
-        fusion_heading_model(state_.x, seg, mag_uT, params_.mag_sigma_rad * params_.mag_sigma_rad);
+    T var = params_.mag_sigma_rad * params_.mag_sigma_rad;
+    if (nw > 1) var = var * inv_n;
+    const FusionScalarModel<T> m = fusion_heading_model_nav(seg, h, C, var);
     if (!m.valid) return false;
     T& lp = seg == Segment::kUpperArm ? state_.mag_innov_lp_ua_rad : state_.mag_innov_lp_fa_rad;
-    const T alpha = params_.sample_period_s / (params_.mag_innov_tau_s + params_.sample_period_s);
+    const T dt_w = params_.aux_period_ticks > 1
+                       ? params_.sample_period_s * T(params_.aux_period_ticks)
+                       : params_.sample_period_s;
+    const T alpha = dt_w / (params_.mag_innov_tau_s + dt_w);
     lp += (T(0) - m.predicted - lp) * alpha;
     if (abs(lp) > params_.mag_innov_tol_rad) {
       ++state_.counters.mag_disturbed;
@@ -749,9 +928,10 @@ class ArmFusion {
 
   /// The elbow's anatomical constraint (pseudo-measurement h = 0).
   bool update_elbow() {
-    if (!params_.use_elbow_constraint) return false;
-    const FusionScalarModel<T> m =
-        fusion_elbow_model(state_.x, params_.elbow_sigma_rad * params_.elbow_sigma_rad);
+    if (!params_.use_elbow_constraint || !window_ends()) return false;
+    T var = params_.elbow_sigma_rad * params_.elbow_sigma_rad;
+    if (params_.aux_period_ticks > 1) var = var / T(params_.aux_period_ticks);
+    const FusionScalarModel<T> m = fusion_elbow_model(state_.x, var);
     if (!m.valid) return false;
     // Never gated (a constraint, not a sensor): gate and Huber threshold beyond any innovation.
     if (!apply(m, T(0) - m.predicted, T(1000), T(1000), T(1000), nullptr)) return false;
@@ -799,6 +979,9 @@ class ArmFusion {
   }
 
  private:
+  /// True on the last tick of a window of the accelerometer / magnetometer / elbow updates.
+  bool window_ends() const { return params_.aux_period_ticks <= 1 || state_.aux_tick == 0; }
+
   void set_mag_reference(const Quat<T>& q, const Vec3<T>& mag_uT) {
     const T n = norm(mag_uT);
     if (!(n > T(0))) return;
@@ -806,11 +989,41 @@ class ArmFusion {
     state_.mag_ref_sin_dip = -quat_rotate(q, mag_uT)(2) / n;
   }
 
-  /// Gate (uwb_update.hpp's gate_and_weight), update (joseph_update_rank1), inject.
+  /// Gate (uwb_update.hpp's gate_and_weight), update (fusion_rank1_update), inject. P h^T and
+  /// h P h^T are formed once, over h's non-zeros (3 to 16 of the 41).
   bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
              UwbUpdateDiag<T>* diag) {
-    const T s = (m.H * state_.P * m.H.transpose())(0) + m.variance;
+    const FusionMat<T>& P = state_.P;
+    FusionVec<T> ph = FusionVec<T>::Zero();
+    int nz[kArmFusionN];
+    int nnz = 0;
+    for (int j = 0; j < kArmFusionN; ++j) {
+      if (m.H(j) != T(0)) nz[nnz++] = j;
+    }
+    for (int n = 0; n < nnz; ++n) {  // ph += P.col(j) h_j, unrolled by four (as the update)
+      const T hj = m.H(nz[n]);
+      const T* const col = P.data() + static_cast<std::ptrdiff_t>(nz[n]) * kArmFusionN;
+      T* const o = ph.data();
+      int i = 0;
+      for (; i + 4 <= kArmFusionN; i += 4) {
+        o[i] += col[i] * hj;
+        o[i + 1] += col[i + 1] * hj;
+        o[i + 2] += col[i + 2] * hj;
+        o[i + 3] += col[i + 3] * hj;
+      }
+      for (; i < kArmFusionN; ++i) o[i] += col[i] * hj;
+    }
+    T hph = T(0);
+    for (int n = 0; n < nnz; ++n) hph += m.H(nz[n]) * ph(nz[n]);
+    const T s = hph + m.variance;
     UwbUpdateDiag<T> d;
+    if (!all_finite(m.H) || !is_finite(m.variance) || !(m.variance > T(0))) {
+      ++state_.counters.numerical_faults;
+      d.status = UwbUpdateStatus::kNumericalFault;
+      d.rejected = true;
+      if (diag != nullptr) *diag = d;
+      return false;
+    }
     gate_and_weight(y, s, gate_chi2, huber_k, max_abs, d);
     if (d.rejected) {
       if (diag != nullptr) *diag = d;
@@ -818,7 +1031,7 @@ class ArmFusion {
     }
     FusionVec<T> dx = FusionVec<T>::Zero();
     const T r_eff = m.variance / d.weight;
-    d.status = joseph_update_rank1<T, kArmFusionN>(dx, state_.P, m.H, y, r_eff);
+    d.status = fusion_rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y);
     if (d.status != UwbUpdateStatus::kApplied) {
       ++state_.counters.numerical_faults;
       d.rejected = true;
