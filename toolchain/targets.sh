@@ -44,7 +44,7 @@ TOL_FLOAT_CM=0.01
 # M3 fixed point vs host-sim double, unit positions of each record [cm]: Q11.20 has a 9.5e-7
 # resolution, the filters' per-tick process variances below it round to zero (kernels/arm_fusion.hpp
 # "Fixed point"); measured on motion 1's first 500 ticks: imu_euler/imu_rk4 0.61, uwb 0.005,
-# imu_uwb_corrected 1.13, best 2.22. 3 cm: below the UWB ranging noise the methods filter.
+# imu_uwb_corrected 1.13, best 2.18. 3 cm: below the UWB ranging noise the methods filter.
 TOL_FIXED_CM=3.0
 QEMU_TIMEOUT=300
 
