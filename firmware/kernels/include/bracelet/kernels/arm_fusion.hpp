@@ -86,6 +86,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -648,7 +650,11 @@ class ArmFusion {
   /// first magnetometer sample.
   void reset(const Quat<T>& q_nav_ua, const Quat<T>& q_nav_fa, const Vec3<T>& b_ua_rad_s,
              const Vec3<T>& b_fa_rad_s, const Vec3<T>& mag_ref_uT = Vec3<T>::Zero()) {
-    state_ = State{};
+    // Rebuilt in place: `state_ = State{}` made a State temporary (P is 41 x 41: 6.7 KB in float)
+    // on the stack, the deepest frame of the MCU image. State holds no resources (fixed-size Eigen
+    // and scalars), so ending its lifetime without a destructor call is well defined.
+    static_assert(std::is_trivially_destructible_v<State>, "ArmFusionState must hold no resources");
+    ::new (static_cast<void*>(&state_)) State();
     state_.x.q_nav_ua = quat_normalized(q_nav_ua);
     state_.x.q_nav_fa = quat_normalized(q_nav_fa);
     state_.x.b_ua_rad_s = b_ua_rad_s;
