@@ -140,6 +140,41 @@ TEST(ArmNodeLive, OneRecordPerSampleAndOneRoundPerUnitEveryTenthTick) {
   }
 }
 
+TEST(ArmNodeLive, UwbFixFlagsSayWhatTheMethodFused) {
+  const hs::Recording rec = hs::testing::cut_recording(1, 4.0);
+  for (app::ArmMethod m : {app::ArmMethod::kImuRk4, app::ArmMethod::kBest,
+                           app::ArmMethod::kImuUwbCorrected}) {
+    const NodeRunOutput out = run_live(rec, m, nullptr);
+    ASSERT_EQ(out.records.size(), 400u);
+    std::size_t fix_ticks[2] = {0, 0}, rejected[2] = {0, 0}, fix_off_round = 0;
+    for (const app::NodeRecord& r : out.records) {
+      for (int u = 0; u < 2; ++u) {
+        const std::uint16_t f = r.unit[u].flags;
+        if (f & app::kUnitUwbFix) ++fix_ticks[u];
+        if (f & app::kUnitUwbRejected) ++rejected[u];
+        if ((f & app::kUnitUwbFix) && !(f & app::kUnitUwbRound)) ++fix_off_round;
+      }
+    }
+    EXPECT_EQ(fix_off_round, 0u) << app::to_string(m);
+    for (int u = 0; u < 2; ++u) {
+      EXPECT_EQ(fix_ticks[u], out.counters.uwb_fixes[u]) << app::to_string(m);
+      if (m == app::ArmMethod::kImuRk4) {
+        // IMU only: no EKF runs, nothing is fused or rejected.
+        EXPECT_EQ(fix_ticks[u], 0u);
+        EXPECT_EQ(rejected[u], 0u);
+      } else if (m == app::ArmMethod::kBest) {
+        // best fuses ranges from its start (tick 199) on: rounds 20..39 of each unit.
+        EXPECT_GE(fix_ticks[u], 19u) << u;
+        EXPECT_LE(fix_ticks[u], 20u) << u;
+      } else {
+        // The EKF gives a fix from the first round on.
+        EXPECT_GE(fix_ticks[u] + rejected[u], 40u) << u;
+        EXPECT_GT(fix_ticks[u], 35u) << u;
+      }
+    }
+  }
+}
+
 TEST(ArmNodeLive, TwoRunsGiveTheSameTraceAndRecords) {
   const hs::Recording rec = hs::testing::cut_recording(2, 3.0);
   hs::trace::Trace t1, t2;

@@ -21,7 +21,8 @@
 // trials) are the alignment: the gyro bias (eq. 28's b) is their mean gyro, the initial
 // orientation comes from their mean accelerometer and magnetometer (or is given, as the paper
 // takes it from motion capture), and the filters start after it. During the alignment the record
-// holds the pose of the running means, flagged kUnitAligning. The UWB EKF runs from tick 0.
+// holds the pose of the running means, flagged kUnitAligning. The UWB EKF (for uwb, imu_uwb and
+// imu_uwb_corrected, the methods that use its fixes) runs from tick 0.
 //
 // Methods (ArmNodeParams::method; the paper's names):
 //   imu_euler, imu_rk4     ArmImuOnly (Madgwick eq. 7/20 or 8/21 per segment, positions through the
@@ -150,8 +151,10 @@ struct ArmNodeCounters {
   std::uint32_t rounds_over_budget[2] = {0, 0};  ///< rounds still running at the end of their slot
   std::uint32_t rounds_skipped[2] = {0, 0};      ///< due while the previous one still ran
   std::uint32_t ranges_ok[2] = {0, 0};
-  std::uint32_t range_gaps[2] = {0, 0};    ///< anchors without a range in a finished round
-  std::uint32_t uwb_fixes[2] = {0, 0};     ///< rounds that gave a UWB measurement
+  std::uint32_t range_gaps[2] = {0, 0};  ///< anchors without a range in a finished round
+  /// Rounds that gave a UWB measurement: an EKF fix (uwb, imu_uwb*), at least one range fused
+  /// (best); imu_euler / imu_rk4 use none (0).
+  std::uint32_t uwb_fixes[2] = {0, 0};
   std::uint32_t radio_faults[2] = {0, 0};  ///< GPIO faults while waiting for the DW1000
   std::uint32_t samples_lost = 0;   ///< samples overwritten before they were read (ticks skip them)
   std::uint32_t link_faults = 0;    ///< records the link refused

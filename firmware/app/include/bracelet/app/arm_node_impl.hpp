@@ -50,6 +50,11 @@ k::ImuUwbParams<T> imu_uwb_params(const ArmNodeParams<T>& p, const k::Vec3<T>& b
   return q;
 }
 
+/// The methods that take the UWB EKF's fixes (uwb, imu_uwb, imu_uwb_corrected).
+inline bool uses_uwb_ekf(ArmMethod m) {
+  return m == ArmMethod::kUwb || m == ArmMethod::kImuUwb || m == ArmMethod::kImuUwbCorrected;
+}
+
 template <typename T>
 k::ArmFusionParams<T> best_params(const ArmNodeParams<T>& p) {
   k::ArmFusionParams<T> q = p.best;
@@ -161,6 +166,9 @@ void ArmNode<T>::finish_round(int u, std::uint16_t& unit_flags) {
       unit_flags |= kUnitUwbGap;
     }
   }
+  // The UWB EKF runs for the methods that use its fixes; best fuses the round's ranges itself
+  // (filter_step), imu_euler / imu_rk4 use none: no fix and no rejection is flagged for them here.
+  if (!arm_node_detail::uses_uwb_ekf(params_.method)) return;
   if (ekf_started_ && ekf_[u].update_round(ranges, have, nullptr) > 0) {
     fix_[u] = ekf_[u].state().p_nav_m;
     ekf_has_fix_[u] = true;
@@ -329,6 +337,7 @@ void ArmNode<T>::filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2
       // after this tick's data-ready edge, so its age is negative (a few ms).
       for (int u = 0; u < n_units_; ++u) {
         if (!(unit_flags[u] & kUnitUwbRound)) continue;
+        bool fused = false;
         for (int a = 0; a < kNodeAnchors; ++a) {
           const dw1000::AnchorRange& r = round_[u].anchors[a];
           if (!r.valid) continue;
@@ -337,7 +346,13 @@ void ArmNode<T>::filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2
           const auto age_us = static_cast<std::int32_t>(static_cast<std::int64_t>(t_tick_us_) -
                                                         static_cast<std::int64_t>(r.t_poll_tx_us));
           const T age_s = T(age_us) * T(1e-3) * T(1e-3);
-          if (best_.update_range(seg[u], a, T(r.range_m), age_s)) unit_flags[u] |= kUnitUwbFix;
+          if (best_.update_range(seg[u], a, T(r.range_m), age_s)) fused = true;
+        }
+        if (fused) {
+          unit_flags[u] |= kUnitUwbFix;
+          ++counters_.uwb_fixes[u];
+        } else {
+          unit_flags[u] |= kUnitUwbRejected;
         }
       }
       if (best_.state().counters.numerical_faults != faults0) {
@@ -534,10 +549,6 @@ ArmTick ArmNode<T>::tick() {
   bool fresh[2] = {false, false};
   for (int u = 0; u < 2; ++u) fresh[u] = (uf[u] & kUnitUwbFix) != 0;
   if (aligned_) {
-    // best fuses the raw ranges and flags its own range updates, not the EKF's fixes.
-    if (params_.method == ArmMethod::kBest) {
-      for (int u = 0; u < 2; ++u) uf[u] = static_cast<std::uint16_t>(uf[u] & ~kUnitUwbFix);
-    }
     filter_step(fresh, uf);
   } else if (sum_[0].n >= params_.align_ticks &&
              (n_units_ == 1 || sum_[1].n >= params_.align_ticks)) {

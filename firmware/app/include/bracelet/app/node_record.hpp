@@ -34,8 +34,8 @@ enum UnitFlag : std::uint16_t {
   kUnitImuMissed = 1u << 1,     ///< no usable IMU sample this tick (see the counters)
   kUnitUwbRound = 1u << 2,      ///< a DS-TWR round of this unit ended this tick
   kUnitUwbGap = 1u << 3,        ///< ... with at least one anchor missing
-  kUnitUwbFix = 1u << 4,        ///< a UWB measurement was fused this tick
-  kUnitUwbRejected = 1u << 5,   ///< a round gave no usable measurement
+  kUnitUwbFix = 1u << 4,        ///< a UWB measurement was fused this tick (EKF fix; best: ranges)
+  kUnitUwbRejected = 1u << 5,   ///< a round gave no usable measurement (not for imu_euler/rk4)
   kUnitAligning = 1u << 6,      ///< still in the initial alignment (pose from the running mean)
   kUnitFilterFault = 1u << 7,   ///< the filter skipped an update or kept its state (non-finite)
   kUnitNoCovariance = 1u << 8,  ///< the method has no position covariance: p_var_m2 is 0
