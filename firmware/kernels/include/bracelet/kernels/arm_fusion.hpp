@@ -76,9 +76,10 @@
 // Fixed point. The class compiles and runs for fx::fixed_t (kernels_check_fusion.cpp,
 //   tests/arm_fusion): the per-tick variances of the gyro-bias, shoulder, range-bias and
 //   gyro-scale random walks (4e-12, 4e-10, 1e-10, 1e-12) are below Q11.20's 9.5e-7 resolution and
-//   round to zero (those states become constants), the attitude noise is one LSB per tick. On the
-//   test's 20 s synthetic motion it tracks within a millimetre of double; it has not been evaluated
-//   on the one-minute simulated trials. Double and float are the evaluated scalars.
+//   round to zero (those states become constants), the attitude noise is one LSB per tick; the gyro
+//   scale states are off (estimate_gyr_scale, why there). On the test's 20 s synthetic motion it
+//   tracks within a millimetre of double; on the Cortex-M3 image (make targets, the first 5 s of
+//   motion 1) within 2.2 cm of the host's double run. Double and float are the evaluated scalars.
 // Smoother. arm_fusion_rts() (arm_fusion_smoother.hpp) runs Rauch-Tung-Striebel backwards over the
 //   same model from per-tick records.
 // Pure: no heap, no I/O, no exceptions.
@@ -180,8 +181,11 @@ struct ArmFusionParams {
   /// white noise; treated as white it biases the inclination while the arm is raised.
   T gyr_scale0_sigma = T(0.01);
   T gyr_scale_rw_rt_s = T(1e-5);
-  /// Default off for fixed point: with it on, the 20 s synthetic test of tests/arm_fusion counts
-  /// 780 numerical faults in Q11.20 (not investigated).
+  /// Default off for fixed point. With the dense Joseph evaluation it counted 780 numerical faults
+  /// in Q11.20 on the 20 s synthetic test of tests/arm_fusion; with fusion_rank1_update it counts
+  /// none, but on the Cortex-M3 image it costs 11 % more per tick (208 741 against 188 181
+  /// instructions) for no gain there: the per-tick scale random walk (1e-12) rounds to zero, and
+  /// the image's largest difference to the host's double run is 2.20 cm with it, 2.18 without.
   bool estimate_gyr_scale = !fx::is_fixed_v<T>;
   // ---- UWB ranges
   T range_sigma_m = T(0.06);           ///< range noise [m] (DW1000 5-10 cm)
