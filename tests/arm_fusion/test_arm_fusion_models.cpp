@@ -383,19 +383,37 @@ TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {
   }
 }
 
-TEST(ArmFusionModels, RankOneJosephEqualsTheSharedJosephUpdate) {
-  std::mt19937 rng(11);
+/// A random scalar update: a well-conditioned covariance, a measurement row with up to 6 non-zeros,
+/// an innovation and a variance.
+struct UpdateCase {
+  k::FusionMat<double> P;
+  k::FusionRow<double> h;
+  double y = 0, r = 0;
+};
+
+UpdateCase random_update_case(std::mt19937& rng) {
   std::normal_distribution<double> n(0, 1);
   constexpr int N = k::kArmFusionN;
+  k::FusionMat<double> A;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) A(i, j) = n(rng);
+  UpdateCase c;
+  c.P = A * A.transpose() * 0.01 + k::FusionMat<double>::Identity() * 1e-4;
+  c.h = k::FusionRow<double>::Zero();
+  for (int i = 0; i < 6; ++i) c.h(static_cast<int>(rng() % N)) = n(rng);
+  c.y = n(rng);
+  c.r = 0.01 + 0.01 * std::abs(n(rng));
+  return c;
+}
+
+TEST(ArmFusionModels, RankOneJosephEqualsTheSharedJosephUpdate) {
+  std::mt19937 rng(11);
+  constexpr int N = k::kArmFusionN;
   for (int t = 0; t < 10; ++t) {
-    Eigen::Matrix<double, N, N> A;
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < N; ++j) A(i, j) = n(rng);
-    Eigen::Matrix<double, N, N> P =
-        A * A.transpose() * 0.01 + Eigen::Matrix<double, N, N>::Identity() * 1e-4;
-    Eigen::Matrix<double, 1, N> h = Eigen::Matrix<double, 1, N>::Zero();
-    for (int i = 0; i < 6; ++i) h(static_cast<int>(rng() % N)) = n(rng);
-    const double y = n(rng), r = 0.01 + 0.01 * std::abs(n(rng));
+    const UpdateCase c = random_update_case(rng);
+    const auto& P = c.P;
+    const auto& h = c.h;
+    const double y = c.y, r = c.r;
     Eigen::Matrix<double, N, 1> x1 = Eigen::Matrix<double, N, 1>::Zero(), x2 = x1;
     Eigen::Matrix<double, N, N> P1 = P, P2 = P;
     ASSERT_EQ((k::joseph_update_rank1<double, N>(x1, P1, h, y, r)), k::UwbUpdateStatus::kApplied);
@@ -408,17 +426,12 @@ TEST(ArmFusionModels, RankOneJosephEqualsTheSharedJosephUpdate) {
 
 TEST(ArmFusionModels, TheFiltersSparseUpdateEqualsTheJosephForm) {
   std::mt19937 rng(12);
-  std::normal_distribution<double> n(0, 1);
   constexpr int N = k::kArmFusionN;
   for (int t = 0; t < 10; ++t) {
-    Eigen::Matrix<double, N, N> A;
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < N; ++j) A(i, j) = n(rng);
-    const Eigen::Matrix<double, N, N> P =
-        A * A.transpose() * 0.01 + Eigen::Matrix<double, N, N>::Identity() * 1e-4;
-    Eigen::Matrix<double, 1, N> h = Eigen::Matrix<double, 1, N>::Zero();
-    for (int i = 0; i < 6; ++i) h(static_cast<int>(rng() % N)) = n(rng);
-    const double y = n(rng), r = 0.01 + 0.01 * std::abs(n(rng));
+    const UpdateCase c = random_update_case(rng);
+    const auto& P = c.P;
+    const auto& h = c.h;
+    const double y = c.y, r = c.r;
     Eigen::Matrix<double, N, 1> x1 = Eigen::Matrix<double, N, 1>::Zero(), x2 = x1;
     Eigen::Matrix<double, N, N> P1 = P, P2 = P;
     const Eigen::Matrix<double, N, 1> ph = P * h.transpose();
