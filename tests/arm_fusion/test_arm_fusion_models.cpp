@@ -406,41 +406,28 @@ UpdateCase random_update_case(std::mt19937& rng) {
   return c;
 }
 
-TEST(ArmFusionModels, RankOneJosephEqualsTheSharedJosephUpdate) {
+TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
+  // joseph_update_rank1 (the Joseph products in O(N^2)) and fusion_rank1_update (the filter's:
+  // sparse P h', upper triangle mirrored) against uwb_update.hpp's joseph_update.
   std::mt19937 rng(11);
   constexpr int N = k::kArmFusionN;
-  for (int t = 0; t < 10; ++t) {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  for (int t = 0; t < 20; ++t) {
     const UpdateCase c = random_update_case(rng);
-    const auto& P = c.P;
-    const auto& h = c.h;
-    const double y = c.y, r = c.r;
-    Eigen::Matrix<double, N, 1> x1 = Eigen::Matrix<double, N, 1>::Zero(), x2 = x1;
-    Eigen::Matrix<double, N, N> P1 = P, P2 = P;
-    ASSERT_EQ((k::joseph_update_rank1<double, N>(x1, P1, h, y, r)), k::UwbUpdateStatus::kApplied);
-    ASSERT_EQ((k::joseph_update<double, N>(x2, P2, h, y, r)), k::UwbUpdateStatus::kApplied);
-    EXPECT_LT((x1 - x2).norm(), 1e-12);
-    EXPECT_LT((P1 - P2).norm(), 1e-12 * P.norm());
-    EXPECT_LT((P1 - P1.transpose()).norm(), 1e-15);
-  }
-}
-
-TEST(ArmFusionModels, TheFiltersSparseUpdateEqualsTheJosephForm) {
-  std::mt19937 rng(12);
-  constexpr int N = k::kArmFusionN;
-  for (int t = 0; t < 10; ++t) {
-    const UpdateCase c = random_update_case(rng);
-    const auto& P = c.P;
-    const auto& h = c.h;
-    const double y = c.y, r = c.r;
-    Eigen::Matrix<double, N, 1> x1 = Eigen::Matrix<double, N, 1>::Zero(), x2 = x1;
-    Eigen::Matrix<double, N, N> P1 = P, P2 = P;
-    const Eigen::Matrix<double, N, 1> ph = P * h.transpose();
-    const double s = h.dot(ph.transpose()) + r;
-    ASSERT_EQ((k::fusion_rank1_update<double, N>(x1, P1, ph, s, y)), k::UwbUpdateStatus::kApplied);
-    ASSERT_EQ((k::joseph_update<double, N>(x2, P2, h, y, r)), k::UwbUpdateStatus::kApplied);
-    EXPECT_LT((x1 - x2).norm(), 1e-12);
-    EXPECT_LT((P1 - P2).norm(), 1e-12 * P.norm());
-    EXPECT_EQ((P1 - P1.transpose()).norm(), 0.0);  // mirrored: exactly symmetric
+    Vec x_ref = Vec::Zero(), x_j = x_ref, x_s = x_ref;
+    k::FusionMat<double> P_ref = c.P, P_j = c.P, P_s = c.P;
+    ASSERT_EQ((k::joseph_update<double, N>(x_ref, P_ref, c.h, c.y, c.r)),
+              k::UwbUpdateStatus::kApplied);
+    ASSERT_EQ((k::joseph_update_rank1<double, N>(x_j, P_j, c.h, c.y, c.r)),
+              k::UwbUpdateStatus::kApplied);
+    const Vec ph = c.P * c.h.transpose();
+    ASSERT_EQ((k::fusion_rank1_update<double, N>(x_s, P_s, ph, c.h.dot(ph.transpose()) + c.r, c.y)),
+              k::UwbUpdateStatus::kApplied);
+    for (const auto* pair : {&x_j, &x_s}) EXPECT_LT((*pair - x_ref).norm(), 1e-12);
+    EXPECT_LT((P_j - P_ref).norm(), 1e-12 * c.P.norm());
+    EXPECT_LT((P_s - P_ref).norm(), 1e-12 * c.P.norm());
+    EXPECT_LT((P_j - P_j.transpose()).norm(), 1e-15);
+    EXPECT_EQ((P_s - P_s.transpose()).norm(), 0.0);  // mirrored: exactly symmetric
   }
 }
 
