@@ -143,12 +143,10 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       }
       c.method = v;
     } else if (key == "node.orient_filter") {
-      kernels::OrientFilterKind f{};
-      if (!kernels::parse_orient_filter(v.c_str(), f)) {
+      if (!kernels::parse_orient_filter(v.c_str(), c.orient_filter)) {
         error = at(key) + "'" + v + "' is not madgwick or best";
         return false;
       }
-      c.orient_filter = v;
     } else if (unit_ix >= 0) {
       UnitConfig& uc = c.unit[unit_ix];
       if (k == "mpu_spi_device") {

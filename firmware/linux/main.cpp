@@ -64,6 +64,19 @@ void install_signals() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+/// The output of the records: stdout for output.path = -, else the file, created. Null after
+/// printing why (naming the key and the configuration file).
+std::FILE* open_output(const linux_node::NodeConfig& cfg, const std::string& config_path,
+                       bool binary) {
+  if (cfg.output_path == "-") return stdout;
+  std::FILE* out = std::fopen(cfg.output_path.c_str(), binary ? "wb" : "w");
+  if (!out) {
+    std::fprintf(stderr, "bracelet: %s: cannot create (output.path in %s): %s\n",
+                 cfg.output_path.c_str(), config_path.c_str(), std::strerror(errno));
+  }
+  return out;
+}
+
 /// node.loop = arm. Exit code as main's.
 int run_arm(const linux_node::NodeConfig& cfg, const std::string& config_path,
             const std::string& record_path, std::uint64_t max_ticks) {
@@ -142,15 +155,8 @@ int run_arm(const linux_node::NodeConfig& cfg, const std::string& config_path,
   }
 
   const bool binary = cfg.output_format == linux_node::OutputFormat::kBinary;
-  std::FILE* out = stdout;
-  if (cfg.output_path != "-") {
-    out = std::fopen(cfg.output_path.c_str(), binary ? "wb" : "w");
-    if (!out) {
-      std::fprintf(stderr, "bracelet: %s: cannot create (output.path in %s): %s\n",
-                   cfg.output_path.c_str(), config_path.c_str(), std::strerror(errno));
-      return 1;
-    }
-  }
+  std::FILE* out = open_output(cfg, config_path, binary);
+  if (!out) return 1;
   install_signals();
   linux_node::RunOptions opt;
   opt.out = out;
@@ -265,15 +271,8 @@ int main(int argc, char** argv) {
   mpu::Mpu9250 drv = on_spi ? mpu::Mpu9250(use_spi, kImuCs, use_clock)
                             : mpu::Mpu9250(use_i2c, cfg.imu_i2c_address, use_clock);
 
-  std::FILE* out = stdout;
-  if (cfg.output_path != "-") {
-    out = std::fopen(cfg.output_path.c_str(), "w");
-    if (!out) {
-      std::fprintf(stderr, "bracelet: %s: cannot create (output.path in %s): %s\n",
-                   cfg.output_path.c_str(), config_path.c_str(), std::strerror(errno));
-      return 1;
-    }
-  }
+  std::FILE* out = open_output(cfg, config_path, false);
+  if (!out) return 1;
 
   install_signals();
 
@@ -281,7 +280,7 @@ int main(int argc, char** argv) {
   opt.out = out;
   opt.stop = &g_stop;
   opt.max_ticks = max_ticks;
-  kernels::parse_orient_filter(cfg.orient_filter.c_str(), opt.orient_filter);  // checked on load
+  opt.orient_filter = cfg.orient_filter;
   linux_node::RunSummary sum;
   const bool ok = linux_node::run_imu_node(drv, use_gpio, use_clock, kImuIntLine, opt, sum, err);
   if (out != stdout) std::fclose(out);

@@ -92,10 +92,7 @@ bool arm_node_params(const NodeConfig& cfg, app::ArmNodeParams<double>& p, std::
     error = "node.method: '" + cfg.method + "' is not a method";
     return false;
   }
-  if (!kernels::parse_orient_filter(cfg.orient_filter.c_str(), p.orient_filter)) {
-    error = "node.orient_filter: '" + cfg.orient_filter + "' is not madgwick or best";
-    return false;
-  }
+  p.orient_filter = cfg.orient_filter;
   if (cfg.anchors.size() != static_cast<std::size_t>(app::kNodeAnchors)) {
     error = "anchors: the arm loop ranges to exactly 4";
     return false;

@@ -28,7 +28,9 @@ const char kRecordHelp[] =
     "and writes every HAL call as a trace (host-sim/trace/TRACE_FORMAT.md).\n"
     "  --bus      how the MPU-9250 is wired, default spi\n"
     "  --start    first second of the trial to use, default 0\n"
-    "  --seconds  length of the piece to use, default: all\n";
+    "  --seconds  length of the piece to use, default: all\n"
+    "  --scalar, --filter  the IMU loop's arithmetic and orientation filter while recording (as\n"
+    "             replay's; the trace does not depend on them)\n";
 
 const char kReplayHelp[] =
     "usage: host-sim replay TRACE --out OUT.csv [--scalar float|double|fixed] [--filter "
@@ -110,7 +112,7 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
         std::fprintf(stderr, "%s: unknown scalar '%s' (double, float, fixed)\n", cmd, v);
         return 2;
       }
-    } else if (s == "--filter" && help != kRecordHelp) {
+    } else if (s == "--filter") {
       const char* v = value();
       if (!v) return 2;
       if (!kernels::parse_orient_filter(v, a.filter)) {
@@ -190,6 +192,8 @@ int cmd_record_broad(int argc, char** argv) {
   rec = cut(rec, a.start_s, a.seconds);
   NodeRecordOptions opt;
   opt.bus = a.bus;
+  opt.scalar = a.scalar;
+  opt.filter = a.filter;
   opt.producer = "host-sim record-broad " + rec.name + " (100 Hz";
   if (a.start_s > 0 || a.seconds >= 0) {
     char buf[96];

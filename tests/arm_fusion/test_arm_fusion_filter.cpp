@@ -273,19 +273,22 @@ TEST_F(ArmFusionFilter, WindowedUpdatesRunOncePerWindowOnItsLastTick) {
   EXPECT_EQ(f.state().counters.mag_disturbed, 1u);
 }
 
-TEST_F(ArmFusionFilter, WindowsOfFiveTicksTrackAsWellAsPerSampleUpdates) {
+TEST_F(ArmFusionFilter, DefaultWindowsTrackAsWellAsPerSampleUpdates) {
   auto p1 = params<double>();
   p1.aux_period_ticks = 1;
-  auto p5 = params<double>();
-  p5.aux_period_ticks = 5;
+  const auto pw = params<double>();  // the default windows (10 ticks)
+  ASSERT_GT(pw.aux_period_ticks, 1);
   const RunOut o1 = run<double>(s, clean, p1, 0.0, false);
-  const RunOut o5 = run<double>(s, clean, p5, 0.0, false);
-  const double e1 = rms_err(s, clean, o1.p_fa, 1, 5.0), e5 = rms_err(s, clean, o5.p_fa, 1, 5.0);
-  EXPECT_LT(e5, 1.2 * e1 + 0.001) << "per sample " << e1 << ", windows " << e5;
-  EXPECT_LT(rms_err(s, clean, o5.p_ua, 0, 5.0), 1.2 * rms_err(s, clean, o1.p_ua, 0, 5.0) + 0.001);
-  EXPECT_EQ(o5.counters.numerical_faults, 0u);
-  // One tilt update per segment per window instead of one per tick.
-  EXPECT_LT(o5.counters.acc_applied * 4, o1.counters.acc_applied);
+  const RunOut ow = run<double>(s, clean, pw, 0.0, false);
+  const double e1 = rms_err(s, clean, o1.p_fa, 1, 5.0), ew = rms_err(s, clean, ow.p_fa, 1, 5.0);
+  // At most 20 % and 1 mm [m] worse than per-sample updates.
+  EXPECT_LT(ew, 1.2 * e1 + 0.001) << "per sample " << e1 << ", windows " << ew;
+  EXPECT_LT(rms_err(s, clean, ow.p_ua, 0, 5.0), 1.2 * rms_err(s, clean, o1.p_ua, 0, 5.0) + 0.001);
+  EXPECT_EQ(ow.counters.numerical_faults, 0u);
+  // One tilt update per segment per window instead of one per tick (2 %: the partial last window).
+  EXPECT_NEAR(static_cast<double>(ow.counters.acc_applied) * pw.aux_period_ticks,
+              static_cast<double>(o1.counters.acc_applied),
+              0.02 * static_cast<double>(o1.counters.acc_applied));
 }
 
 }  // namespace

@@ -367,7 +367,10 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
     const k::FusionMat<double> want = Fa * P0 * Fa.transpose() + fq.state().P;
     EXPECT_LT((f.state().P - want).norm(), 1e-14 * want.norm()) << scale;
     EXPECT_EQ((f.state().P - f.state().P.transpose()).norm(), 0.0) << scale;
-    EXPECT_GT(fq.state().P.diagonal().minCoeff(), -1e-300);
+    // Q itself: diagonal, the attitude's angle random walk positive.
+    const k::FusionMat<double>& Q = fq.state().P;
+    EXPECT_EQ((Q - k::FusionMat<double>(Q.diagonal().asDiagonal())).norm(), 0.0);
+    EXPECT_GT(Q(I::kAttUa, I::kAttUa), 0.0);
   }
 }
 

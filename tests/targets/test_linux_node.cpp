@@ -317,9 +317,10 @@ TEST(LinuxArmConfig, ParsesEveryKey) {
   EXPECT_EQ(p.anchors_nav_m[1].x(), 3.0);
   EXPECT_EQ(p.orient_filter, bracelet::kernels::OrientFilterKind::kMadgwick);  // the default
   std::string t = kArmGood;
-  t.replace(t.find("units = 2\n"), 10, "units = 2\norient_filter = best\n");
+  const std::string units = "units = 2\n";
+  t.replace(t.find(units), units.size(), units + "orient_filter = best\n");
   ASSERT_TRUE(linux_node::parse_config(t, "arm.conf", c, err)) << err;
-  EXPECT_EQ(c.orient_filter, "best");
+  EXPECT_EQ(c.orient_filter, bracelet::kernels::OrientFilterKind::kBest);
   ASSERT_TRUE(linux_node::arm_node_params(c, p, err)) << err;
   EXPECT_EQ(p.orient_filter, bracelet::kernels::OrientFilterKind::kBest);
 }

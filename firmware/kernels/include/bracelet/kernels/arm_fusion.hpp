@@ -296,8 +296,9 @@ struct ArmFusionState {
   T mag_innov_lp_ua_rad = T(0);  ///< low-passed heading innovations [rad]
   T mag_innov_lp_fa_rad = T(0);
   /// The current window of the accelerometer / magnetometer / elbow updates (aux_period_ticks):
-  /// position (0: the window ends this tick) and per-segment sums.
-  int aux_tick = 0;
+  /// propagations left until it ends (0: it ends this tick; the next propagation starts the next
+  /// window) and per-segment sums. reset() sets a full window.
+  int aux_left = 0;
   ArmFusionWindow<T> window[2];
   ArmFusionCounters counters;
 };
@@ -664,6 +665,8 @@ class ArmFusion {
     state_.x.b_ua_rad_s = b_ua_rad_s;
     state_.x.b_fa_rad_s = b_fa_rad_s;
     state_.x.shoulder_nav_m = arm_.shoulder_nav_m;
+    // A full first window: the samples before the first propagation join it too.
+    state_.aux_left = params_.aux_period_ticks > 1 ? params_.aux_period_ticks : 0;
     for (int i = 0; i < Idx::kAnchors * Idx::kTags; ++i) {
       state_.x.range_bias_m(i) = anchors_[i % Idx::kAnchors].range_bias_m;
     }
@@ -698,14 +701,15 @@ class ArmFusion {
   void set_window_end_in(int n) {
     const int p = params_.aux_period_ticks;
     if (p <= 1 || n < 1 || n > p) return;
-    state_.aux_tick = (p - n) % p;
+    state_.aux_left = n;
   }
 
   /// One propagation over sample_period_s with the raw gyro samples of this tick (mid-point rate
   /// with the previous tick's samples). transition (may be null) receives F's blocks.
   void propagate(const Vec3<T>& gyr_ua_rad_s, const Vec3<T>& gyr_fa_rad_s,
                  ArmFusionTransition<T>* transition = nullptr) {
-    if (++state_.aux_tick >= params_.aux_period_ticks) state_.aux_tick = 0;
+    if (state_.aux_left == 0) state_.aux_left = params_.aux_period_ticks;
+    --state_.aux_left;
     if (!all_finite(gyr_ua_rad_s) || !all_finite(gyr_fa_rad_s)) {
       ++state_.counters.gyr_skipped;
       return;
@@ -887,14 +891,15 @@ class ArmFusion {
       const T n = norm(mc);
       if (n > T(0)) {
         if (!(state_.mag_ref_norm_uT > T(0))) set_mag_reference(state_.x.q(seg), mc);
-        const Vec3<T> h = quat_rotate(state_.x.q(seg), mc);
+        // One rotation of the field serves the dip check and the window's sum.
+        const Mat3<T> C = quat_to_rotmat(state_.x.q(seg));
+        const Vec3<T> h = C * mc;
         const T sin_dip = -h(2) / n;
         if (abs(n / state_.mag_ref_norm_uT - T(1)) > params_.mag_norm_tol ||
             abs(sin_dip - state_.mag_ref_sin_dip) > params_.mag_dip_tol) {
           win.mag_disturbed = true;
         }
-        const Mat3<T> C = quat_to_rotmat(state_.x.q(seg));
-        win.mag_h_sum += C * mc;
+        win.mag_h_sum += h;
         win.mag_c_sum += C;
         ++win.mag_n;
       }
@@ -990,7 +995,7 @@ class ArmFusion {
 
  private:
   /// True on the last tick of a window of the accelerometer / magnetometer / elbow updates.
-  bool window_ends() const { return params_.aux_period_ticks <= 1 || state_.aux_tick == 0; }
+  bool window_ends() const { return params_.aux_period_ticks <= 1 || state_.aux_left == 0; }
 
   void set_mag_reference(const Quat<T>& q, const Vec3<T>& mag_uT) {
     const T n = norm(mag_uT);

@@ -8,6 +8,8 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
+#include <initializer_list>
 
 #include "bracelet/kernels/madgwick.hpp"
 #include "bracelet/kernels/orient_eskf.hpp"
@@ -28,22 +30,13 @@ inline const char* to_string(OrientFilterKind k) {
 /// Parses "madgwick" or "best"; false (k untouched) for anything else.
 inline bool parse_orient_filter(const char* s, OrientFilterKind& k) {
   if (s == nullptr) return false;
-  const auto eq = [s](const char* w) {
-    const char* a = s;
-    while (*a != '\0' && *a == *w) {
-      ++a;
-      ++w;
+  for (OrientFilterKind c : {OrientFilterKind::kMadgwick, OrientFilterKind::kBest}) {
+    if (std::strcmp(s, to_string(c)) == 0) {
+      k = c;
+      return true;
     }
-    return *a == '\0' && *w == '\0';
-  };
-  if (eq("madgwick")) {
-    k = OrientFilterKind::kMadgwick;
-  } else if (eq("best")) {
-    k = OrientFilterKind::kBest;
-  } else {
-    return false;
   }
-  return true;
+  return false;
 }
 
 template <typename T>

@@ -64,6 +64,8 @@
 #include <string>
 #include <vector>
 
+#include "bracelet/kernels/orient_filter.hpp"
+
 namespace bracelet::linux_node {
 
 enum class ImuBus : std::uint8_t { kSpi, kI2c };
@@ -95,8 +97,8 @@ struct NodeConfig {
   NodeLoop loop = NodeLoop::kImu;
   int units = 2;
   std::string method = "imu_uwb_corrected";  ///< checked with app::parse_arm_method
-  std::string orient_filter = "madgwick";    ///< checked with kernels::parse_orient_filter
-  UnitConfig unit[2];                        ///< upper arm, forearm
+  kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
+  UnitConfig unit[2];  ///< upper arm, forearm
   double shoulder_nominal_m[3] = {1.5, 1.5, 1.4};
   double ua_offset_m[3] = {0.04, 0.0, -0.24};
   double ua_tag_offset_m[3] = {0.0, -0.03, 0.0};
