@@ -410,7 +410,7 @@ UpdateCase random_update_case(std::mt19937& rng) {
 }
 
 TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
-  // joseph_update_rank1 (the Joseph products in O(N^2)) and fusion_rank1_update (the filter's:
+  // joseph_update_rank1 (the Joseph products in O(N^2)) and rank1_update (the filter's:
   // sparse P h', upper triangle mirrored) against uwb_update.hpp's joseph_update.
   std::mt19937 rng(11);
   constexpr int N = k::kArmFusionN;
@@ -424,7 +424,7 @@ TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
     ASSERT_EQ((k::joseph_update_rank1<double, N>(x_j, P_j, c.h, c.y, c.r)),
               k::UwbUpdateStatus::kApplied);
     const Vec ph = c.P * c.h.transpose();
-    ASSERT_EQ((k::fusion_rank1_update<double, N>(x_s, P_s, ph, c.h.dot(ph.transpose()) + c.r, c.y)),
+    ASSERT_EQ((k::rank1_update<double, N>(x_s, P_s, ph, c.h.dot(ph.transpose()) + c.r, c.y)),
               k::UwbUpdateStatus::kApplied);
     for (const auto* pair : {&x_j, &x_s}) EXPECT_LT((*pair - x_ref).norm(), 1e-12);
     EXPECT_LT((P_j - P_ref).norm(), 1e-12 * c.P.norm());
@@ -441,18 +441,15 @@ TEST(ArmFusionModels, TheSparseUpdateRejectsBadInputAndLeavesStateUntouched) {
   Eigen::Matrix<double, N, 1> ph = Eigen::Matrix<double, N, 1>::Zero();
   ph(0) = 1;
   const auto P0 = P;
-  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 2.0, std::nan(""))),
+  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 2.0, std::nan(""))),
             k::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 0.0, 1.0)),
-            k::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, -1.0, 1.0)),
-            k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 0.0, 1.0)), k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, -1.0, 1.0)), k::UwbUpdateStatus::kNumericalFault);
   // s smaller than h P h^T (a negative r): the new P(0,0) = 1 - 1/0.5 < 0, rejected before writing.
-  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 0.5, 1.0)),
-            k::UwbUpdateStatus::kNumericalFault);
+  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 0.5, 1.0)), k::UwbUpdateStatus::kNumericalFault);
   EXPECT_EQ(P, P0);
   EXPECT_EQ(x.norm(), 0.0);
-  EXPECT_EQ((k::fusion_rank1_update<double, N>(x, P, ph, 2.0, 1.0)), k::UwbUpdateStatus::kApplied);
+  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 2.0, 1.0)), k::UwbUpdateStatus::kApplied);
   EXPECT_DOUBLE_EQ(P(0, 0), 0.5);
   EXPECT_DOUBLE_EQ(x(0), 0.5);
 }

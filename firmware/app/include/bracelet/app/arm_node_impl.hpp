@@ -442,9 +442,9 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
                             Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2};
         for (int r = 0; r < 9; ++r)
           for (int c = 0; c < 9; ++c) ps(r, c) = best_.state().P(idx[r], idx[c]);
-        for (int u = 0; u < 2; ++u) {
-          const Eigen::Matrix<T, 3, 3> cov = j[u] * ps * j[u].transpose();
-          var[u] = cov.diagonal();
+        for (int u = 0; u < 2; ++u) {  // the diagonal of J P J^T, the record's variances
+          const Eigen::Matrix<T, 3, 9> jp = j[u] * ps;
+          var[u] = jp.cwiseProduct(j[u]).rowwise().sum();
         }
         has_cov = true;
         break;

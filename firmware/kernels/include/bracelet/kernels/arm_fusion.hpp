@@ -55,7 +55,7 @@
 //     the forearm's long axis seen from the upper arm has no x component: the pseudo-measurement
 //     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error).
 // Update. One shared scalar update for all of the above (~8 per tick): P h^T over h's non-zeros
-//   (3-16 of 41), the gate, then fusion_rank1_update: with the optimal gain the Joseph form
+//   (3-16 of 41), the gate, then rank1_update: with the optimal gain the Joseph form
 //   (I - k h) P (I - k h)^T + k r k^T is exactly P - k (P h^T)^T, evaluated on the upper triangle
 //   and mirrored, the new diagonal checked (finite, non-negative) before anything is written, so
 //   a fault changes nothing. O(N nnz + N^2/2) with no N x N temporaries (the earlier evaluation
@@ -182,7 +182,7 @@ struct ArmFusionParams {
   T gyr_scale0_sigma = T(0.01);
   T gyr_scale_rw_rt_s = T(1e-5);
   /// Default off for fixed point. With the dense Joseph evaluation it counted 780 numerical faults
-  /// in Q11.20 on the 20 s synthetic test of tests/arm_fusion; with fusion_rank1_update it counts
+  /// in Q11.20 on the 20 s synthetic test of tests/arm_fusion; with rank1_update it counts
   /// none, but on the Cortex-M3 image it costs 11 % more per tick (208 741 against 188 181
   /// instructions) for no gain there: the per-tick scale random walk (1e-12) rounds to zero, and
   /// the image's largest difference to the host's double run is 2.20 cm with it, 2.18 without.
@@ -576,56 +576,6 @@ inline UwbUpdateStatus joseph_update_rank1(VecN<T, N>& dx, MatN<T, N>& P, const 
   return UwbUpdateStatus::kApplied;
 }
 
-/// The scalar update on a sparse h, the form the filter runs (O(N nnz + N^2 / 2)): with the
-/// optimal gain k = P h^T / s the Joseph form reduces exactly to P+ = P - k (P h^T)^T, because
-/// (I - k h) P h^T = k r, so the Joseph form's last two terms cancel. `ph` = P h^T and `s` =
-/// h P h^T + r are the caller's (computed once for the gate, over h's non-zeros). P+ is evaluated
-/// on the upper triangle and mirrored (exactly symmetric); every new diagonal element is checked
-/// (finite, non-negative) before anything is written, so a fault leaves dx and P untouched.
-/// Agrees with joseph_update_rank1 to rounding (tested).
-template <typename T, int N>
-inline UwbUpdateStatus fusion_rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s,
-                                           T y) {
-  if (!is_finite(y) || !is_finite(s) || !(s > T(0)) || !all_finite(ph)) {
-    return UwbUpdateStatus::kNumericalFault;
-  }
-  const VecN<T, N> k = ph / s;
-  if (!all_finite(k)) return UwbUpdateStatus::kNumericalFault;
-  for (int i = 0; i < N; ++i) {
-    const T d = P(i, i) - k(i) * ph(i);
-    if (!is_finite(d) || d < T(0)) return UwbUpdateStatus::kNumericalFault;
-  }
-  const VecN<T, N> dx_new = dx + k * y;
-  if (!all_finite(dx_new)) return UwbUpdateStatus::kNumericalFault;
-  // Column j of the upper triangle, then its mirror into row j; unrolled by four (the MCU's
-  // loop overhead was a third of the update), the arithmetic unchanged.
-  T* const p0 = P.data();  // column-major
-  const T* const kd = k.data();
-  for (int j = 0; j < N; ++j) {
-    const T phj = ph(j);
-    T* const col = p0 + static_cast<std::ptrdiff_t>(j) * N;
-    int i = 0;
-    for (; i + 4 <= j + 1; i += 4) {
-      col[i] -= kd[i] * phj;
-      col[i + 1] -= kd[i + 1] * phj;
-      col[i + 2] -= kd[i + 2] * phj;
-      col[i + 3] -= kd[i + 3] * phj;
-    }
-    for (; i <= j; ++i) col[i] -= kd[i] * phj;
-    T* const row = p0 + j;  // P(j, i) = row[i * N]
-    i = 0;
-    for (; i + 4 <= j; i += 4) {
-      row[static_cast<std::ptrdiff_t>(i) * N] = col[i];
-      row[static_cast<std::ptrdiff_t>(i + 1) * N] = col[i + 1];
-      row[static_cast<std::ptrdiff_t>(i + 2) * N] = col[i + 2];
-      row[static_cast<std::ptrdiff_t>(i + 3) * N] = col[i + 3];
-    }
-    for (; i < j; ++i) row[static_cast<std::ptrdiff_t>(i) * N] = col[i];
-  }
-  dx = dx_new;
-  return UwbUpdateStatus::kApplied;
-}
-
 // ---- The filter --------------------------------------------------------------------------------
 
 template <typename T>
@@ -1004,7 +954,7 @@ class ArmFusion {
     state_.mag_ref_sin_dip = -quat_rotate(q, mag_uT)(2) / n;
   }
 
-  /// Gate (uwb_update.hpp's gate_and_weight), update (fusion_rank1_update), inject. P h^T and
+  /// Gate (uwb_update.hpp's gate_and_weight), update (rank1_update), inject. P h^T and
   /// h P h^T are formed once, over h's non-zeros (3 to 16 of the 41).
   bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
              UwbUpdateDiag<T>* diag) {
@@ -1046,7 +996,7 @@ class ArmFusion {
     }
     FusionVec<T> dx = FusionVec<T>::Zero();
     const T r_eff = m.variance / d.weight;
-    d.status = fusion_rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y);
+    d.status = rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y);
     if (d.status != UwbUpdateStatus::kApplied) {
       ++state_.counters.numerical_faults;
       d.rejected = true;

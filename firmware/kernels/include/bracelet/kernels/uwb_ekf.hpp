@@ -27,7 +27,8 @@
 //     near-collinear anchors a weak height prior holds the unobservable rotation about their line;
 //     one anchor rejected recheck_after_anchor_rejections times in a row triggers a
 //     multilateration check that replaces the state only if the latest ranges fit together;
-//   - every update through joseph_update() (Joseph form, symmetrised, finiteness checked);
+//   - every range update through rank1_update() (uwb_update.hpp: the Joseph form with the optimal
+//     gain, exactly symmetric, finiteness and sign checked; the height prior keeps joseph_update);
 //   - diagnostics of every range returned (innovation, S, test ratio, weight, rejected, status).
 // Time never enters as an absolute value (UNIX seconds do not fit float): the caller passes the
 // time since the previous range, dt_s. Pure: no heap, no I/O, no exceptions.
@@ -317,7 +318,11 @@ class UwbRobustEkf {
       predicted += state_.x(j);
     }
     const T y = range_m - predicted;
-    const T s = (h * state_.P * h.transpose())(0) + m.variance_m2;
+    // P h^T once, for the gate and the update (rank1_update: the Joseph form with the optimal
+    // gain, exactly symmetric, O(N^2) instead of joseph_update's O(N^3)).
+    const VecN<T, kN> ph = state_.P * h.transpose();
+    const T hph = h.dot(ph.transpose());
+    const T s = hph + m.variance_m2;
     gate_and_weight(y, s, params_.gate_chi2, params_.huber_k, params_.max_innovation_m, d);
     if (d.rejected) {
       if (++state_.consecutive_rejections >= params_.reinit_after_rejections) {
@@ -329,7 +334,7 @@ class UwbRobustEkf {
       return d;
     }
     state_.rejections_in_row[k] = 0;
-    d.status = joseph_update<T, kN>(state_.x, state_.P, h, y, m.variance_m2 / d.weight);
+    d.status = rank1_update<T, kN>(state_.x, state_.P, ph, hph + m.variance_m2 / d.weight, y);
     d.rejected = d.status != UwbUpdateStatus::kApplied;
     if (!d.rejected) {
       state_.consecutive_rejections = 0;

@@ -8,6 +8,7 @@
 // has a single job. Pure: no heap, no I/O, no exceptions; works for double, float and fx::Fixed<F>.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -64,6 +65,56 @@ inline UwbUpdateStatus joseph_update(VecN<T, N>& x, MatN<T, N>& P, const RowN<T,
   }
   x = x_new;
   P = p_new;
+  return UwbUpdateStatus::kApplied;
+}
+
+/// The scalar update as the filters run it, on P h^T given (formed over h's non-zeros by the
+/// caller; O(N nnz + N^2 / 2) in all): with the
+/// optimal gain k = P h^T / s the Joseph form reduces exactly to P+ = P - k (P h^T)^T, because
+/// (I - k h) P h^T = k r, so the Joseph form's last two terms cancel. `ph` = P h^T and `s` =
+/// h P h^T + r are the caller's (computed once for the gate, over h's non-zeros). P+ is evaluated
+/// on the upper triangle and mirrored (exactly symmetric); every new diagonal element is checked
+/// (finite, non-negative) before anything is written, so a fault leaves dx and P untouched.
+/// Agrees with joseph_update to rounding (tests/arm_fusion).
+template <typename T, int N>
+inline UwbUpdateStatus rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s, T y) {
+  if (!is_finite(y) || !is_finite(s) || !(s > T(0)) || !all_finite(ph)) {
+    return UwbUpdateStatus::kNumericalFault;
+  }
+  const VecN<T, N> k = ph / s;
+  if (!all_finite(k)) return UwbUpdateStatus::kNumericalFault;
+  for (int i = 0; i < N; ++i) {
+    const T d = P(i, i) - k(i) * ph(i);
+    if (!is_finite(d) || d < T(0)) return UwbUpdateStatus::kNumericalFault;
+  }
+  const VecN<T, N> dx_new = dx + k * y;
+  if (!all_finite(dx_new)) return UwbUpdateStatus::kNumericalFault;
+  // Column j of the upper triangle, then its mirror into row j; unrolled by four (the MCU's
+  // loop overhead was a third of the update), the arithmetic unchanged.
+  T* const p0 = P.data();  // column-major
+  const T* const kd = k.data();
+  for (int j = 0; j < N; ++j) {
+    const T phj = ph(j);
+    T* const col = p0 + static_cast<std::ptrdiff_t>(j) * N;
+    int i = 0;
+    for (; i + 4 <= j + 1; i += 4) {
+      col[i] -= kd[i] * phj;
+      col[i + 1] -= kd[i + 1] * phj;
+      col[i + 2] -= kd[i + 2] * phj;
+      col[i + 3] -= kd[i + 3] * phj;
+    }
+    for (; i <= j; ++i) col[i] -= kd[i] * phj;
+    T* const row = p0 + j;  // P(j, i) = row[i * N]
+    i = 0;
+    for (; i + 4 <= j; i += 4) {
+      row[static_cast<std::ptrdiff_t>(i) * N] = col[i];
+      row[static_cast<std::ptrdiff_t>(i + 1) * N] = col[i + 1];
+      row[static_cast<std::ptrdiff_t>(i + 2) * N] = col[i + 2];
+      row[static_cast<std::ptrdiff_t>(i + 3) * N] = col[i + 3];
+    }
+    for (; i < j; ++i) row[static_cast<std::ptrdiff_t>(i) * N] = col[i];
+  }
+  dx = dx_new;
   return UwbUpdateStatus::kApplied;
 }
 
