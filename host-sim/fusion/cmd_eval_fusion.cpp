@@ -78,7 +78,9 @@ bool set_param(kernels::ArmFusionParams<double>& p, const std::string& kv, std::
                         {"mag_innov_tau", &p.mag_innov_tau_s},
                         {"mag_innov_tol", &p.mag_innov_tol_rad},
                         {"gyr_scale0", &p.gyr_scale0_sigma},
-                        {"gyr_scale_rw", &p.gyr_scale_rw_rt_s}};
+                        {"gyr_scale_rw", &p.gyr_scale_rw_rt_s},
+                        {"girdle0", &p.girdle0_sigma_m_per_rad},
+                        {"girdle_rw", &p.girdle_rw_m_per_rad_rt_s}};
   for (const Knob& k : knobs) {
     if (name == k.name) {
       *k.value = v;
@@ -94,13 +96,14 @@ bool set_param(kernels::ArmFusionParams<double>& p, const std::string& kv, std::
     return true;
   }
   if (name == "range_bias" || name == "acc_kin" || name == "mag" || name == "elbow" ||
-      name == "acc_bias" || name == "mag_bias" || name == "gyr_scale") {
+      name == "acc_bias" || name == "mag_bias" || name == "gyr_scale" || name == "girdle") {
     bool& b = name == "range_bias"  ? p.estimate_range_bias
               : name == "acc_kin"   ? p.acc_compensate_kinematics
               : name == "mag"       ? p.use_magnetometer
               : name == "acc_bias"  ? p.estimate_acc_bias
               : name == "mag_bias"  ? p.estimate_mag_bias
               : name == "gyr_scale" ? p.estimate_gyr_scale
+              : name == "girdle"    ? p.estimate_girdle
                                     : p.use_elbow_constraint;
     b = v != 0;
     return true;
@@ -137,7 +140,8 @@ bool set_sim(sim::SimProfile& p, const std::string& kv, std::string& error) {
                         {"range_bias", &p.uwb.anchor_bias_sigma_m},
                         {"range_drop", &p.uwb.drop_probability},
                         {"mounting_deg", &p.options.mounting_error_sigma_deg},
-                        {"shoulder_sway", &p.options.shoulder_sway_m}};
+                        {"shoulder_sway", &p.options.shoulder_sway_m},
+                        {"shoulder_girdle", &p.options.shoulder_girdle_m_per_rad}};
   for (const Knob& k : knobs) {
     if (name == k.name) {
       *k.value = v;

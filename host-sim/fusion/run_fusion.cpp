@@ -138,7 +138,7 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     out.smoothed.t_s = out.filtered.t_s;
     for (std::size_t i = 0; i < n; ++i) {
       k::ArmParams<double> a = rec.arm;
-      a.shoulder_nav_m = xs[i].shoulder_nav_m;
+      a.shoulder_nav_m = k::fusion_shoulder_centre(xs[i]);
       const auto pose = k::arm_forward(a, xs[i].q_nav_ua, xs[i].q_nav_fa);
       out.smoothed.p_ua_m.push_back(pose.unit_ua_m);
       out.smoothed.p_fa_m.push_back(pose.unit_fa_m);

@@ -18,10 +18,10 @@ sim::ArmRmse rmse_of(const Recording& rec, const sim::ArmEstimate& est) {
   return r;
 }
 
-sim::ArmRmse run_best(const Recording& rec) {
+sim::ArmRmse run_best(const Recording& rec, const fusion::FusionRunOptions& opt = {}) {
   fusion::FusionRunResult fr;
   std::string error;
-  EXPECT_TRUE(fusion::run_fusion(rec, fusion::FusionRunOptions{}, fr, error)) << error;
+  EXPECT_TRUE(fusion::run_fusion(rec, opt, fr, error)) << error;
   EXPECT_EQ(fr.counters.numerical_faults, 0u);
   return rmse_of(rec, fr.filtered);
 }
@@ -60,6 +60,23 @@ TEST(ArmFusionEval, BestBelowImuAndUwbOnASimulatedTrial) {
   const sim::ArmRmse best_nlos = run_best(rec_nlos);
   EXPECT_LE(mean3(best_nlos.fa_cm), 1.2 * mean3(best.fa_cm));
   EXPECT_LE(mean3(best_nlos.ua_cm), 1.2 * mean3(best.ua_cm));
+}
+
+// The paper-real profile lifts the shoulder 5 cm per radian of elevation (shoulder girdle), which
+// the rigid model cannot follow: the girdle states (off by default) take most of the vertical
+// error away. Measured on this trial (held out): z 4.40 / 4.10 cm without, 1.96 / 1.55 with.
+TEST(ArmFusionEval, GirdleStatesFollowTheRisingShoulder) {
+  sim::SimProfile p;
+  ASSERT_TRUE(sim::profile_by_name("paper-real", p));
+  const Recording rec = sim::simulate(p, 1, 21);
+  const sim::ArmRmse rigid = run_best(rec);
+  fusion::FusionRunOptions opt;
+  opt.params.estimate_girdle = true;
+  const sim::ArmRmse girdle = run_best(rec, opt);
+  EXPECT_LT(girdle.fa_cm[2], 0.6 * rigid.fa_cm[2]);
+  EXPECT_LT(girdle.ua_cm[2], 0.6 * rigid.ua_cm[2]);
+  EXPECT_LT(mean3(girdle.fa_cm), mean3(rigid.fa_cm));
+  EXPECT_LT(mean3(girdle.ua_cm), mean3(rigid.ua_cm));
 }
 
 TEST(ArmFusionEval, MagneticRampNeedsAReferenceAndNlosCountsItsOutliers) {

@@ -39,6 +39,7 @@ Nom random_state(std::mt19937& rng) {
   for (int i = 0; i < 8; ++i) x.range_bias_m(i) = 0.03 * n(rng);
   x.k_ua = 0.01 * V3(n(rng), n(rng), n(rng));
   x.k_fa = 0.01 * V3(n(rng), n(rng), n(rng));
+  x.girdle_m_per_rad = 0.05 * V3(n(rng), n(rng), n(rng));
   return x;
 }
 
@@ -96,6 +97,27 @@ TEST(ArmFusionModels, RangeJacobianMatchesFiniteDifferences) {
       }
     }
   }
+}
+
+TEST(ArmFusionModels, HumeralElevationAndItsDerivative) {
+  Eigen::Matrix<double, 1, 3> d;
+  EXPECT_NEAR(k::fusion_humeral_elevation<double>(k::quat_identity<double>(), d), 0.0, 1e-12);
+  EXPECT_EQ(d.norm(), 0.0);  // no derivative at the hanging pose (held at zero)
+  // Flexion by 70 deg about x, then any rotation about the vertical: elevation 70 deg.
+  const Q4 q = k::quat_mul<double>(axis_angle(V3::UnitZ(), 0.9), axis_angle(V3::UnitX(), 1.2217));
+  EXPECT_NEAR(k::fusion_humeral_elevation<double>(q, d), 1.2217, 1e-9);
+  const double eps = 1e-6;
+  for (int i = 0; i < 3; ++i) {
+    V3 e = V3::Zero();
+    e(i) = eps;
+    Eigen::Matrix<double, 1, 3> unused;
+    const double hp = k::fusion_humeral_elevation<double>(
+        k::quat_mul<double>(k::fusion_quat_exp<double>(e), q), unused);
+    const double hm = k::fusion_humeral_elevation<double>(
+        k::quat_mul<double>(k::fusion_quat_exp<double>(V3(-e)), q), unused);
+    EXPECT_NEAR(d(i), (hp - hm) / (2 * eps), 1e-7) << i;
+  }
+  EXPECT_NEAR(d(2), 0.0, 1e-12);  // heading does not change the elevation
 }
 
 TEST(ArmFusionModels, RangeModelPredictsTheTagRange) {

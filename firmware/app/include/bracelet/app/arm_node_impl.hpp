@@ -421,29 +421,35 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         p[1] = pose.unit_fa_m;
         q[0] = best_.state().x.q_nav_ua;
         q[1] = best_.state().x.q_nav_fa;
-        // Position covariance through the chain: p = s + C_ua o_ua (+ C_ua l_ua + C_fa o_fa);
-        // with q = Exp(dth) q_est, dp = ds - [C o]x dth.
+        // Position covariance through the chain: p = s + g e + C_ua o_ua (+ C_ua l_ua + C_fa o_fa);
+        // with q = Exp(dth) q_est, dp = ds + e dg + (g de/dth_ua - [C o]x) dth.
         const kernels::Mat3<T> c_ua = kernels::quat_to_rotmat(q[0]),
                                c_fa = kernels::quat_to_rotmat(q[1]);
         const V3 r_ua = c_ua * params_.arm.upper_arm.offset_m;
         const V3 r_el = c_ua * V3(T(0), T(0), -params_.arm.upper_arm_length_m);
         const V3 r_fa = c_fa * params_.arm.forearm.offset_m;
-        Eigen::Matrix<T, 3, 9> j[2];
+        Eigen::Matrix<T, 1, 3> de_dth;
+        const T e = kernels::fusion_humeral_elevation(q[0], de_dth);
+        const kernels::Mat3<T> girdle = best_.state().x.girdle_m_per_rad * de_dth;
+        Eigen::Matrix<T, 3, 12> j[2];
         j[0].setZero();
         j[1].setZero();
-        j[0].template block<3, 3>(0, 0) = -arm_node_detail::skew(r_ua);
-        j[0].template block<3, 3>(0, 6).setIdentity();
-        j[1].template block<3, 3>(0, 0) = -arm_node_detail::skew(r_el);
+        j[0].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_ua);
+        j[1].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_el);
         j[1].template block<3, 3>(0, 3) = -arm_node_detail::skew(r_fa);
-        j[1].template block<3, 3>(0, 6).setIdentity();
-        Eigen::Matrix<T, 9, 9> ps;
-        const int idx[9] = {Idx::kAttUa,    Idx::kAttUa + 1,    Idx::kAttUa + 2,
-                            Idx::kAttFa,    Idx::kAttFa + 1,    Idx::kAttFa + 2,
-                            Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2};
-        for (int r = 0; r < 9; ++r)
-          for (int c = 0; c < 9; ++c) ps(r, c) = best_.state().P(idx[r], idx[c]);
+        for (int u = 0; u < 2; ++u) {
+          j[u].template block<3, 3>(0, 6).setIdentity();
+          j[u].template block<3, 3>(0, 9) = kernels::Mat3<T>::Identity() * e;
+        }
+        Eigen::Matrix<T, 12, 12> ps;
+        const int idx[12] = {Idx::kAttUa,    Idx::kAttUa + 1,    Idx::kAttUa + 2,
+                             Idx::kAttFa,    Idx::kAttFa + 1,    Idx::kAttFa + 2,
+                             Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2,
+                             Idx::kGirdle,   Idx::kGirdle + 1,   Idx::kGirdle + 2};
+        for (int r = 0; r < 12; ++r)
+          for (int c = 0; c < 12; ++c) ps(r, c) = best_.state().P(idx[r], idx[c]);
         for (int u = 0; u < 2; ++u) {  // the diagonal of J P J^T, the record's variances
-          const Eigen::Matrix<T, 3, 9> jp = j[u] * ps;
+          const Eigen::Matrix<T, 3, 12> jp = j[u] * ps;
           var[u] = jp.cwiseProduct(j[u]).rowwise().sum();
         }
         has_cov = true;

@@ -14,19 +14,26 @@
 //   accelerometer biases ba_ua, ba_fa (body, m/s^2), magnetometer hard-iron residuals bm_ua, bm_fa
 //   (body, uT), shoulder position s (nav, m), and per tag and anchor a range bias c (m; residual
 //   antenna delay: the simulator has 3 cm per tag and anchor, real DW1000 links 0.2-0.3 m before
-//   calibration), and per unit the gyro scale-factor errors k (diagonal, w_meas = (1 + k) w + b).
-//   Error state (41): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
-//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8), dk_ua, dk_fa]. Why the sensor biases: a 20
-//   mg accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg heading error, i.e.
-//   1-2 cm at the wrist, the largest errors left once UWB holds the chain; all are body-fixed, so
-//   as the arm turns they become visible to the ranges (host-sim/fusion/README.md: the `paper`
-//   profile with and without them). Why the gyro scale: the MPU9250's 1 % sensitivity error is
-//   a deterministic error of the motion (0.7 deg at the top of every 70 deg raise, same sign
-//   each time); treated as angle random walk it biased the upper-arm inclination while raised
-//   (host-sim/fusion/README.md, "Why the upper-arm z of motion 1"). A nav-frame attitude
-//   error makes the tilt measurement act on dth_x, dth_y and the magnetometer on dth_z only.
-//   Segment and lever-arm lengths are not states: they are measured once (arm.json) to a few mm,
-//   and as states they would be nearly unobservable from 5 cm ranges.
+//   calibration), per unit the gyro scale-factor errors k (diagonal, w_meas = (1 + k) w + b),
+//   and optionally (estimate_girdle, off by default) a shoulder-girdle gain g (nav, m/rad): the
+//   glenohumeral centre at s + g e, e the humeral elevation.
+//   Error state (44): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
+//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8), dk_ua, dk_fa, dg]; with the girdle held
+//   the updates run on the first 41 (rank1_update's n_active), at the cost of before (41). Why the
+//   sensor biases: a 20 mg accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg
+//   heading error, i.e. 1-2 cm at the wrist, the largest errors left once UWB holds the chain; all
+//   are body-fixed, so as the arm turns they become visible to the ranges
+//   (host-sim/fusion/README.md: the `paper` profile with and without them). Why the gyro scale: the
+//   MPU9250's 1 % sensitivity error is a deterministic error of the motion (0.7 deg at the top of
+//   every 70 deg raise, same sign each time); treated as angle random walk it biased the upper-arm
+//   inclination while raised (host-sim/fusion/README.md, "Why the upper-arm z of motion 1"). A
+//   nav-frame attitude error makes the tilt measurement act on dth_x, dth_y and the magnetometer on
+//   dth_z only. Segment and lever-arm lengths are not states: they are measured once (arm.json) to
+//   a few mm, and as states they would be nearly unobservable from 5 cm ranges. Why the girdle is
+//   optional: raising the arm lifts the shoulder by cm (scapulohumeral rhythm), which a fixed
+//   shoulder cannot follow (paper-real: 4 cm of vertical error); but where the shoulder does not
+//   move, the estimated g takes up the elevation-correlated tilt errors the gyro scale leaves
+//   and makes the upper arm worse (host-sim/fusion/README.md, "Shoulder girdle").
 // Propagation (100 Hz): q <- q (x) Exp((w - b) o (1 - k) dt) with the mid-point rate of two gyro
 //   samples; dth' = dth - C(q) (db + diag(w - b) dk) dt (F = I + four 3x3 blocks, applied to P
 //   block-wise on the 6 attitude rows, O(N)); Q: angle random walk (gyro noise plus what the model
@@ -55,7 +62,7 @@
 //     the forearm's long axis seen from the upper arm has no x component: the pseudo-measurement
 //     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error).
 // Update. One shared scalar update for all of the above (~8 per tick): P h^T over h's non-zeros
-//   (3-16 of 41), the gate, then rank1_update: with the optimal gain the Joseph form
+//   (3-19 of 44), the gate, then rank1_update: with the optimal gain the Joseph form
 //   (I - k h) P (I - k h)^T + k r k^T is exactly P - k (P h^T)^T, evaluated on the upper triangle
 //   and mirrored, the new diagonal checked (finite, non-negative) before anything is written, so
 //   a fault changes nothing. O(N nnz + N^2/2) with no N x N temporaries (the earlier evaluation
@@ -100,7 +107,7 @@
 
 namespace bracelet::kernels {
 
-/// Error-state layout (indices into the 41-vector).
+/// Error-state layout (indices into the 44-vector).
 struct ArmFusionIdx {
   static constexpr int kAttUa = 0;       ///< dth_ua, nav frame [rad]
   static constexpr int kAttFa = 3;       ///< dth_fa, nav frame [rad]
@@ -116,7 +123,9 @@ struct ArmFusionIdx {
   static constexpr int kTags = 2;
   static constexpr int kGyrScaleUa = kRangeBias + kAnchors * kTags;  ///< dk_ua, gyro scale [-]
   static constexpr int kGyrScaleFa = kGyrScaleUa + 3;                ///< dk_fa [-]
-  static constexpr int kN = kGyrScaleFa + 3;
+  /// dg, shoulder-girdle displacement per radian of humeral elevation, nav frame [m/rad]
+  static constexpr int kGirdle = kGyrScaleFa + 3;
+  static constexpr int kN = kGirdle + 3;
   static constexpr int att(Segment s) { return s == Segment::kUpperArm ? kAttUa : kAttFa; }
   static constexpr int bias(Segment s) { return s == Segment::kUpperArm ? kBiasUa : kBiasFa; }
   static constexpr int acc_bias(Segment s) {
@@ -187,6 +196,15 @@ struct ArmFusionParams {
   /// instructions) for no gain there: the per-tick scale random walk (1e-12) rounds to zero, and
   /// the image's largest difference to the host's double run is 2.20 cm with it, 2.18 without.
   bool estimate_gyr_scale = !fx::is_fixed_v<T>;
+  /// Shoulder girdle: the glenohumeral centre rises and moves forward as the arm is raised
+  /// (scapulohumeral rhythm: several cm at 90 deg of elevation), which the fixed shoulder above
+  /// cannot follow (its random walk is mm per minute). Modelled as s + g e with e the humeral
+  /// elevation and g a constant nav-frame gain per subject [m/rad], estimated from the ranges.
+  /// Initial sigma per axis [m/rad] (0.03: 5 cm at 90 deg as 2 sigma, a physiological range,
+  /// not tuned) and random walk [m/rad/sqrt(s)]; false: held at zero (the rigid model).
+  T girdle0_sigma_m_per_rad = T(0.01);
+  T girdle_rw_m_per_rad_rt_s = T(1e-4);
+  bool estimate_girdle = false;
   // ---- UWB ranges
   T range_sigma_m = T(0.06);           ///< range noise [m] (DW1000 5-10 cm)
   T range_gate_chi2 = T(9);            ///< chi-square gate, 1 dof (3 sigma)
@@ -249,6 +267,9 @@ struct ArmFusionNominal {
   Vec3<T> shoulder_nav_m = Vec3<T>::Zero();
   Eigen::Matrix<T, ArmFusionIdx::kAnchors * ArmFusionIdx::kTags, 1> range_bias_m =
       Eigen::Matrix<T, ArmFusionIdx::kAnchors * ArmFusionIdx::kTags, 1>::Zero();
+  /// Shoulder-girdle gain g [m/rad]: the glenohumeral centre is at shoulder_nav_m + g e, e the
+  /// humeral elevation (fusion_humeral_elevation).
+  Vec3<T> girdle_m_per_rad = Vec3<T>::Zero();
 
   const Quat<T>& q(Segment s) const { return s == Segment::kUpperArm ? q_nav_ua : q_nav_fa; }
   Quat<T>& q(Segment s) { return s == Segment::kUpperArm ? q_nav_ua : q_nav_fa; }
@@ -381,6 +402,7 @@ inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const Fu
   o.range_bias_m += dx.template segment<I::kAnchors * I::kTags>(I::kRangeBias);
   o.k_ua += dx.template segment<3>(I::kGyrScaleUa);
   o.k_fa += dx.template segment<3>(I::kGyrScaleFa);
+  o.girdle_m_per_rad += dx.template segment<3>(I::kGirdle);
   return o;
 }
 
@@ -410,17 +432,47 @@ inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusio
   dx.template segment<I::kAnchors * I::kTags>(I::kRangeBias) = a.range_bias_m - b.range_bias_m;
   dx.template segment<3>(I::kGyrScaleUa) = a.k_ua - b.k_ua;
   dx.template segment<3>(I::kGyrScaleFa) = a.k_fa - b.k_fa;
+  dx.template segment<3>(I::kGirdle) = a.girdle_m_per_rad - b.girdle_m_per_rad;
   return dx;
 }
 
 // ---- Measurement models (pure functions of the nominal state; Jacobians tested by FD) ---------
 
+/// Humeral elevation e [rad]: the angle between the upper arm's long axis h = C_ua [0 0 -1]
+/// (shoulder to elbow) and straight down, e = atan2(|h_xy|, -h_z) (0 hanging, pi/2 horizontal).
+/// de_dth: its derivative on dth_ua (h' = h + dth x h); set to zero within 1e-3 rad of hanging,
+/// where e, like |x|, has no derivative (the girdle term is g e with |g| of cm/rad there).
+template <typename T>
+inline T fusion_humeral_elevation(const Quat<T>& q_nav_ua, Eigen::Matrix<T, 1, 3>& de_dth) {
+  const Vec3<T> h = quat_rotate(q_nav_ua, Vec3<T>(T(0), T(0), T(-1)));
+  const T rho = norm(Vec3<T>(h(0), h(1), T(0)));
+  const T c = -h(2);
+  de_dth.setZero();
+  if (rho > T(1e-3)) {
+    const T d = rho * rho + c * c;
+    const Eigen::Matrix<T, 1, 3> de_dh(c * h(0) / rho / d, c * h(1) / rho / d, rho / d);
+    de_dth = -(de_dh * skew(h));
+  }
+  return fusion_atan2(rho, c);
+}
+
+/// The glenohumeral centre: s + g e (the shoulder girdle lifts and protracts it as the arm is
+/// raised; scapulohumeral rhythm).
+template <typename T>
+inline Vec3<T> fusion_shoulder_centre(const ArmFusionNominal<T>& x) {
+  Eigen::Matrix<T, 1, 3> unused;
+  return Vec3<T>(x.shoulder_nav_m +
+                 x.girdle_m_per_rad * fusion_humeral_elevation(x.q_nav_ua, unused));
+}
+
 /// Range from `tag` to `anchor` (index 0..3) a time `age_s` before the state's time, the segment
 /// orientations rotated back by the bias-corrected body rates w = gyr - b over age_s.
-/// r = |tag - a| + c[tag][anchor]; tag = s + C_ua' v_ua (upper arm) or
-/// s + C_ua' [0 0 -L_ua] + C_fa' v_fa (forearm), C' = C(q (x) Exp(-w age)), v = unit offset +
-/// tag lever arm. H: -[C' v]x on dth, I on ds, 1 on dc, and through the back-rotation on db
-/// (d/db (Exp((b - w_raw) age) v) = -age [R' v]x, first order in the back-rotation angle).
+/// r = |tag - a| + c[tag][anchor]; tag = s + g e + C_ua' v_ua (upper arm) or
+/// s + g e + C_ua' [0 0 -L_ua] + C_fa' v_fa (forearm), C' = C(q (x) Exp(-w age)), v = unit
+/// offset + tag lever arm, g e the girdle term at the state's elevation (not back-rotated: it
+/// moves by mm per tick). H: -[C' v]x + g de/dth on dth_ua, -[C' v]x on dth_fa, I on ds, e I on
+/// dg, 1 on dc, and through the back-rotation on db (d/db (Exp((b - w_raw) age) v) =
+/// -age [R' v]x, first order in the back-rotation angle).
 template <typename T>
 inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
                                                const ArmFusionNominal<T>& x, Segment tag,
@@ -435,7 +487,9 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
   const Quat<T> dq_fa = fusion_quat_exp(Vec3<T>(w_fa * (-age_s)));
   const Mat3<T> R_ua = quat_to_rotmat(dq_ua), R_fa = quat_to_rotmat(dq_fa);
   const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
-  Vec3<T> p = x.shoulder_nav_m;
+  Eigen::Matrix<T, 1, 3> de_dth;
+  const T elevation = fusion_humeral_elevation(x.q_nav_ua, de_dth);
+  Vec3<T> p = x.shoulder_nav_m + x.girdle_m_per_rad * elevation;
   // Lever vectors in the (back-rotated) segment frames.
   Vec3<T> v_ua, v_fa = Vec3<T>::Zero();
   if (tag == Segment::kUpperArm) {
@@ -455,13 +509,14 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
   const Eigen::Matrix<T, 1, 3> u = r.H_range_p;
   m.predicted = r.range_m;
   m.variance = r.variance_m2;
-  m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua));
+  m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua)) + (u * x.girdle_m_per_rad) * de_dth;
   m.H.template segment<3>(I::kBiasUa) = -(u * C_ua * skew(rv_ua)) * age_s;
   if (tag == Segment::kForearm) {
     m.H.template segment<3>(I::kAttFa) = -(u * skew(n_fa));
     m.H.template segment<3>(I::kBiasFa) = -(u * C_fa * skew(rv_fa)) * age_s;
   }
   m.H.template segment<3>(I::kShoulder) = u;
+  m.H.template segment<3>(I::kGirdle) = u * elevation;
   m.H(I::kRangeBias + static_cast<int>(tag) * I::kAnchors + anchor_index) = T(1);
   m.valid = true;
   return m;
@@ -605,7 +660,7 @@ class ArmFusion {
   /// first magnetometer sample.
   void reset(const Quat<T>& q_nav_ua, const Quat<T>& q_nav_fa, const Vec3<T>& b_ua_rad_s,
              const Vec3<T>& b_fa_rad_s, const Vec3<T>& mag_ref_uT = Vec3<T>::Zero()) {
-    // Rebuilt in place: `state_ = State{}` made a State temporary (P is 41 x 41: 6.7 KB in float)
+    // Rebuilt in place: `state_ = State{}` made a State temporary (P is 44 x 44: 7.7 KB in float)
     // on the stack, the deepest frame of the MCU image. State holds no resources (fixed-size Eigen
     // and scalars), so ending its lifetime without a destructor call is well defined.
     static_assert(std::is_trivially_destructible_v<State>, "ArmFusionState must hold no resources");
@@ -640,7 +695,11 @@ class ArmFusion {
     for (int i = Idx::kRangeBias; i < Idx::kGyrScaleUa; ++i) d(i) = c2;
     const T k2 =
         params_.estimate_gyr_scale ? params_.gyr_scale0_sigma * params_.gyr_scale0_sigma : T(0);
-    for (int i = Idx::kGyrScaleUa; i < kArmFusionN; ++i) d(i) = k2;
+    for (int i = Idx::kGyrScaleUa; i < Idx::kGirdle; ++i) d(i) = k2;
+    const T g2 = params_.estimate_girdle
+                     ? params_.girdle0_sigma_m_per_rad * params_.girdle0_sigma_m_per_rad
+                     : T(0);
+    for (int i = Idx::kGirdle; i < kArmFusionN; ++i) d(i) = g2;
     state_.P = d.asDiagonal();
     if (all_finite(mag_ref_uT) && norm(mag_ref_uT) > T(0)) set_mag_reference(q_nav_ua, mag_ref_uT);
   }
@@ -747,7 +806,11 @@ class ArmFusion {
     const T qk = params_.estimate_gyr_scale
                      ? params_.gyr_scale_rw_rt_s * params_.gyr_scale_rw_rt_s * dt
                      : T(0);
-    for (int i = Idx::kGyrScaleUa; i < kArmFusionN; ++i) P(i, i) += qk;
+    for (int i = Idx::kGyrScaleUa; i < Idx::kGirdle; ++i) P(i, i) += qk;
+    const T qg = params_.estimate_girdle
+                     ? params_.girdle_rw_m_per_rad_rt_s * params_.girdle_rw_m_per_rad_rt_s * dt
+                     : T(0);
+    for (int i = Idx::kGirdle; i < kArmFusionN; ++i) P(i, i) += qg;
     if (transition != nullptr) {
       transition->F_att_bias_ua = G_ua;
       transition->F_att_bias_fa = G_fa;
@@ -939,7 +1002,7 @@ class ArmFusion {
   /// Joints, units and tags of the current estimate.
   ArmPose<T> pose() const {
     ArmParams<T> a = arm_;
-    a.shoulder_nav_m = state_.x.shoulder_nav_m;
+    a.shoulder_nav_m = fusion_shoulder_centre(state_.x);
     return arm_forward(a, state_.x.q_nav_ua, state_.x.q_nav_fa);
   }
 
@@ -955,14 +1018,17 @@ class ArmFusion {
   }
 
   /// Gate (uwb_update.hpp's gate_and_weight), update (rank1_update), inject. P h^T and
-  /// h P h^T are formed once, over h's non-zeros (3 to 16 of the 41).
+  /// h P h^T are formed once, over h's non-zeros (3 to 19 of the 44; the girdle columns only when
+  /// estimated).
   bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
              UwbUpdateDiag<T>* diag) {
     const FusionMat<T>& P = state_.P;
     FusionVec<T> ph = FusionVec<T>::Zero();
+    // The girdle states are the last block: held, they are left out of the update entirely.
+    const int n_active = params_.estimate_girdle ? kArmFusionN : Idx::kGirdle;
     int nz[kArmFusionN];
     int nnz = 0;
-    for (int j = 0; j < kArmFusionN; ++j) {
+    for (int j = 0; j < n_active; ++j) {
       if (m.H(j) != T(0)) nz[nnz++] = j;
     }
     for (int n = 0; n < nnz; ++n) {  // ph += P.col(j) h_j, unrolled by four (as the update)
@@ -970,13 +1036,13 @@ class ArmFusion {
       const T* const col = P.data() + static_cast<std::ptrdiff_t>(nz[n]) * kArmFusionN;
       T* const o = ph.data();
       int i = 0;
-      for (; i + 4 <= kArmFusionN; i += 4) {
+      for (; i + 4 <= n_active; i += 4) {
         o[i] += col[i] * hj;
         o[i + 1] += col[i + 1] * hj;
         o[i + 2] += col[i + 2] * hj;
         o[i + 3] += col[i + 3] * hj;
       }
-      for (; i < kArmFusionN; ++i) o[i] += col[i] * hj;
+      for (; i < n_active; ++i) o[i] += col[i] * hj;
     }
     T hph = T(0);
     for (int n = 0; n < nnz; ++n) hph += m.H(nz[n]) * ph(nz[n]);
@@ -996,14 +1062,18 @@ class ArmFusion {
     }
     FusionVec<T> dx = FusionVec<T>::Zero();
     const T r_eff = m.variance / d.weight;
-    d.status = rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y);
+    d.status = rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y, n_active);
     if (d.status != UwbUpdateStatus::kApplied) {
       ++state_.counters.numerical_faults;
       d.rejected = true;
       if (diag != nullptr) *diag = d;
       return false;
     }
-    if (!params_.estimate_range_bias) dx.template tail<Idx::kAnchors * Idx::kTags>().setZero();
+    if (!params_.estimate_range_bias) {
+      dx.template segment<Idx::kAnchors * Idx::kTags>(Idx::kRangeBias).setZero();
+    }
+    if (!params_.estimate_gyr_scale) dx.template segment<6>(Idx::kGyrScaleUa).setZero();
+    if (!params_.estimate_girdle) dx.template segment<3>(Idx::kGirdle).setZero();
     if (!params_.estimate_acc_bias) dx.template segment<6>(Idx::kAccBiasUa).setZero();
     if (!params_.estimate_mag_bias) dx.template segment<6>(Idx::kMagBiasUa).setZero();
     state_.x = fusion_boxplus(state_.x, dx);  // injection; the reset Jacobian I - [dth/2]x ~ I

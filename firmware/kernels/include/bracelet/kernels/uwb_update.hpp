@@ -76,14 +76,22 @@ inline UwbUpdateStatus joseph_update(VecN<T, N>& x, MatN<T, N>& P, const RowN<T,
 /// on the upper triangle and mirrored (exactly symmetric); every new diagonal element is checked
 /// (finite, non-negative) before anything is written, so a fault leaves dx and P untouched.
 /// Agrees with joseph_update to rounding (tests/arm_fusion).
+/// n_active < N: the states from n_active on are held (their rows and columns of P are zero, so
+/// their gain is zero) and the update runs on the leading n_active x n_active block only; a
+/// non-zero ph there is a fault.
 template <typename T, int N>
-inline UwbUpdateStatus rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s, T y) {
+inline UwbUpdateStatus rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s, T y,
+                                    int n_active = N) {
   if (!is_finite(y) || !is_finite(s) || !(s > T(0)) || !all_finite(ph)) {
     return UwbUpdateStatus::kNumericalFault;
   }
   const VecN<T, N> k = ph / s;
   if (!all_finite(k)) return UwbUpdateStatus::kNumericalFault;
-  for (int i = 0; i < N; ++i) {
+  const int n = n_active < 0 ? 0 : (n_active > N ? N : n_active);
+  for (int i = n; i < N; ++i) {
+    if (ph(i) != T(0)) return UwbUpdateStatus::kNumericalFault;
+  }
+  for (int i = 0; i < n; ++i) {
     const T d = P(i, i) - k(i) * ph(i);
     if (!is_finite(d) || d < T(0)) return UwbUpdateStatus::kNumericalFault;
   }
@@ -93,7 +101,7 @@ inline UwbUpdateStatus rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T,
   // loop overhead was a third of the update), the arithmetic unchanged.
   T* const p0 = P.data();  // column-major
   const T* const kd = k.data();
-  for (int j = 0; j < N; ++j) {
+  for (int j = 0; j < n; ++j) {
     const T phj = ph(j);
     T* const col = p0 + static_cast<std::ptrdiff_t>(j) * N;
     int i = 0;
