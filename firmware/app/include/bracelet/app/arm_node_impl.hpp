@@ -428,8 +428,11 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         const V3 r_ua = c_ua * params_.arm.upper_arm.offset_m;
         const V3 r_el = c_ua * V3(T(0), T(0), -params_.arm.upper_arm_length_m);
         const V3 r_fa = c_fa * params_.arm.forearm.offset_m;
-        Eigen::Matrix<T, 1, 3> de_dth;
-        const T e = kernels::fusion_humeral_elevation(q[0], de_dth);
+        // The girdle's three columns only when it is estimated (held, its P rows are zero).
+        const bool girdle_on = best_.params().estimate_girdle;
+        const int nj = girdle_on ? 12 : 9;
+        Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero();
+        const T e = girdle_on ? kernels::fusion_humeral_elevation(q[0], de_dth) : T(0);
         const kernels::Mat3<T> girdle = best_.state().x.girdle_m_per_rad * de_dth;
         Eigen::Matrix<T, 3, 12> j[2];
         j[0].setZero();
@@ -441,16 +444,21 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
           j[u].template block<3, 3>(0, 6).setIdentity();
           j[u].template block<3, 3>(0, 9) = kernels::Mat3<T>::Identity() * e;
         }
-        Eigen::Matrix<T, 12, 12> ps;
         const int idx[12] = {Idx::kAttUa,    Idx::kAttUa + 1,    Idx::kAttUa + 2,
                              Idx::kAttFa,    Idx::kAttFa + 1,    Idx::kAttFa + 2,
                              Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2,
                              Idx::kGirdle,   Idx::kGirdle + 1,   Idx::kGirdle + 2};
-        for (int r = 0; r < 12; ++r)
-          for (int c = 0; c < 12; ++c) ps(r, c) = best_.state().P(idx[r], idx[c]);
+        const auto& P = best_.state().P;
         for (int u = 0; u < 2; ++u) {  // the diagonal of J P J^T, the record's variances
-          const Eigen::Matrix<T, 3, 12> jp = j[u] * ps;
-          var[u] = jp.cwiseProduct(j[u]).rowwise().sum();
+          for (int r = 0; r < 3; ++r) {
+            T acc = T(0);
+            for (int a = 0; a < nj; ++a) {
+              T row = T(0);
+              for (int c = 0; c < nj; ++c) row += P(idx[a], idx[c]) * j[u](r, c);
+              acc += j[u](r, a) * row;
+            }
+            var[u](r) = acc;
+          }
         }
         has_cov = true;
         break;

@@ -479,7 +479,7 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
                                                int anchor_index, const UwbAnchor<T>& anchor,
                                                const Vec3<T>& gyr_ua_rad_s,
                                                const Vec3<T>& gyr_fa_rad_s, T age_s, T sigma_m,
-                                               T min_distance_m) {
+                                               T min_distance_m, bool with_girdle = true) {
   using I = ArmFusionIdx;
   FusionScalarModel<T> m;
   const Vec3<T> w_ua = gyr_ua_rad_s - x.b_ua_rad_s, w_fa = gyr_fa_rad_s - x.b_fa_rad_s;
@@ -487,9 +487,11 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
   const Quat<T> dq_fa = fusion_quat_exp(Vec3<T>(w_fa * (-age_s)));
   const Mat3<T> R_ua = quat_to_rotmat(dq_ua), R_fa = quat_to_rotmat(dq_fa);
   const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
-  Eigen::Matrix<T, 1, 3> de_dth;
-  const T elevation = fusion_humeral_elevation(x.q_nav_ua, de_dth);
-  Vec3<T> p = x.shoulder_nav_m + x.girdle_m_per_rad * elevation;
+  // with_girdle false (the girdle held at zero): the girdle term and its columns are skipped.
+  Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero();
+  const T elevation = with_girdle ? fusion_humeral_elevation(x.q_nav_ua, de_dth) : T(0);
+  Vec3<T> p = x.shoulder_nav_m;
+  if (with_girdle) p += x.girdle_m_per_rad * elevation;
   // Lever vectors in the (back-rotated) segment frames.
   Vec3<T> v_ua, v_fa = Vec3<T>::Zero();
   if (tag == Segment::kUpperArm) {
@@ -509,14 +511,15 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
   const Eigen::Matrix<T, 1, 3> u = r.H_range_p;
   m.predicted = r.range_m;
   m.variance = r.variance_m2;
-  m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua)) + (u * x.girdle_m_per_rad) * de_dth;
+  m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua));
+  if (with_girdle) m.H.template segment<3>(I::kAttUa) += (u * x.girdle_m_per_rad) * de_dth;
   m.H.template segment<3>(I::kBiasUa) = -(u * C_ua * skew(rv_ua)) * age_s;
   if (tag == Segment::kForearm) {
     m.H.template segment<3>(I::kAttFa) = -(u * skew(n_fa));
     m.H.template segment<3>(I::kBiasFa) = -(u * C_fa * skew(rv_fa)) * age_s;
   }
   m.H.template segment<3>(I::kShoulder) = u;
-  m.H.template segment<3>(I::kGirdle) = u * elevation;
+  if (with_girdle) m.H.template segment<3>(I::kGirdle) = u * elevation;
   m.H(I::kRangeBias + static_cast<int>(tag) * I::kAnchors + anchor_index) = T(1);
   m.valid = true;
   return m;
@@ -976,7 +979,8 @@ class ArmFusion {
     if (anchor_index >= 0 && anchor_index < Idx::kAnchors && is_finite(range_m)) {
       const FusionScalarModel<T> m = fusion_range_model(
           arm_, state_.x, tag, anchor_index, anchors_[anchor_index], state_.gyr_prev_ua_rad_s,
-          state_.gyr_prev_fa_rad_s, age_s, params_.range_sigma_m, params_.min_distance_m);
+          state_.gyr_prev_fa_rad_s, age_s, params_.range_sigma_m, params_.min_distance_m,
+          params_.estimate_girdle);
       if (m.valid) {
         ok = apply(m, range_m - m.predicted, params_.range_gate_chi2,
                    params_.range_max_innovation_m, params_.range_huber_k, &d);
