@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "bracelet/app/arm_node.hpp"
+#include "bracelet/app/best_settings.hpp"
 
 namespace bracelet::linux_node {
 
@@ -61,10 +62,10 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       }
       section = trim(ln.substr(1, ln.size() - 2));
       static const std::set<std::string> kSections = {
-          "imu", "gpio", "uwb", "anchors", "arm", "output", "node", "upper_arm", "forearm"};
+          "imu", "gpio", "uwb", "anchors", "arm", "output", "node", "upper_arm", "forearm", "best"};
       if (!kSections.count(section)) {
         error = at("") + "unknown section [" + section +
-                "] (imu, gpio, uwb, anchors, arm, output, node, upper_arm, forearm)";
+                "] (imu, gpio, uwb, anchors, arm, output, node, upper_arm, forearm, best)";
         return false;
       }
       continue;
@@ -119,7 +120,22 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       return true;
     };
     const int unit_ix = section == "upper_arm" ? 0 : section == "forearm" ? 1 : -1;
-    if (key == "node.loop") {
+    if (section == "best") {
+      if (!to_double(v, d)) {
+        error = at(key) + "'" + v + "' is not a number";
+        return false;
+      }
+      switch (app::set_best_param(c.best, k.c_str(), d)) {
+        case app::BestSetStatus::kOk:
+          break;
+        case app::BestSetStatus::kUnknownName:
+          error = at(key) + "unknown parameter (known: " + app::kBestSettingNames + ")";
+          return false;
+        case app::BestSetStatus::kBadValue:
+          error = at(key) + "'" + v + "': a switch takes 0 or 1, aux_period an integer 1..100";
+          return false;
+      }
+    } else if (key == "node.loop") {
       if (v == "imu")
         c.loop = NodeLoop::kImu;
       else if (v == "arm")
@@ -308,12 +324,21 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       error = source + ": node.method: best needs node.units = 2";
       return false;
     }
+    if (c.method != "best") {
+      for (const auto& key : seen) {
+        if (key.rfind("best.", 0) == 0) {
+          error = source + ": " + key + ": [best] is used with node.method = best only";
+          return false;
+        }
+      }
+    }
     out = c;
     return true;
   }
   for (const auto& key : seen) {
-    if (key.rfind("upper_arm.", 0) == 0 || key.rfind("forearm.", 0) == 0) {
-      error = source + ": " + key + ": unit sections need node.loop = arm";
+    if (key.rfind("upper_arm.", 0) == 0 || key.rfind("forearm.", 0) == 0 ||
+        key.rfind("best.", 0) == 0) {
+      error = source + ": " + key + ": this section needs node.loop = arm";
       return false;
     }
   }

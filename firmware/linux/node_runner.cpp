@@ -93,6 +93,7 @@ bool arm_node_params(const NodeConfig& cfg, app::ArmNodeParams<double>& p, std::
     return false;
   }
   p.orient_filter = cfg.orient_filter;
+  p.best = cfg.best;
   if (cfg.anchors.size() != static_cast<std::size_t>(app::kNodeAnchors)) {
     error = "anchors: the arm loop ranges to exactly 4";
     return false;

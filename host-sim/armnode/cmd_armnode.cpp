@@ -13,6 +13,7 @@
 #include "armnode/node_runner.hpp"
 #include "armnode/summary.hpp"
 #include "commands.hpp"
+#include "fusion/run_fusion.hpp"
 #include "io/text_file.hpp"
 #include "sim/simulator.hpp"
 
@@ -78,15 +79,17 @@ std::string orient_label(const NodeRunOptions& o) {
 int cmd_run_recording(int argc, char** argv) {
   const char* usage =
       "usage: host-sim run-recording DIR --method M --out OUTDIR [--init-from-reference]\n"
-      "         [--trace-out FILE] [--orient-filter madgwick|best]\n"
+      "         [--trace-out FILE] [--orient-filter madgwick|best] [--best-set NAME=VALUE ...]\n"
       "  Turns the sensor-level recording DIR into HAL traffic through the virtual MPU-9250s and\n"
       "  DW1000s, runs the node loop on it and writes OUTDIR/estimate.csv (t_s,ua_x,..,fa_z per\n"
       "  100 Hz tick) and, with a reference, OUTDIR/summary.json. M: imu_euler, imu_rk4, uwb,\n"
       "  imu_uwb, imu_uwb_corrected, best. --trace-out saves the HAL traffic (.xz or .gz: "
       "compressed).\n"
       "  --orient-filter: the segment orientation filter of imu_euler and imu_rk4, madgwick (the\n"
-      "  paper's, default) or best (the project's OrientEskf in its place, per unit).\n";
-  std::string dir, out_dir, trace_out;
+      "  paper's, default) or best (the project's OrientEskf in its place, per unit).\n"
+      "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1\n"
+      "  (names: host-sim/fusion/README.md, as eval-fusion --set).\n";
+  std::string dir, out_dir, trace_out, best_label;
   NodeRunOptions opt;
   bool have_method = false;
   for (int i = 1; i < argc; ++i) {
@@ -115,6 +118,13 @@ int cmd_run_recording(int argc, char** argv) {
                      argv[i]);
         return 2;
       }
+    } else if (a == "--best-set" && i + 1 < argc) {
+      std::string error;
+      if (!fusion::apply_best_setting(argv[++i], "--best-set", opt.best, error)) {
+        std::fprintf(stderr, "run-recording: %s\n", error.c_str());
+        return 2;
+      }
+      best_label += (best_label.empty() ? "" : ",") + std::string(argv[i]);
     } else if (!a.empty() && a[0] != '-' && dir.empty()) {
       dir = a;
     } else {
@@ -153,7 +163,8 @@ int cmd_run_recording(int argc, char** argv) {
   if (!rec.reference.empty()) {
     std::vector<armnode::RmseRow> rows;
     if (!armnode::rmse_rows(rec, out, recording_motion(rec), app::to_string(opt.method), rows,
-                            error, orient_label(opt)) ||
+                            error, orient_label(opt),
+                            opt.method == app::ArmMethod::kBest ? best_label : std::string()) ||
         !armnode::write_summary_json(out_dir + "/summary.json", rows, error)) {
       std::fprintf(stderr, "run-recording: %s\n", error.c_str());
       return 1;
@@ -241,16 +252,20 @@ int cmd_run_bundle(int argc, char** argv) {
   const char* usage =
       "usage: host-sim run-bundle DIR --out OUTDIR [--methods imu_euler,imu_rk4,uwb,imu_uwb,\n"
       "         imu_uwb_corrected,best] [--init-from-reference] [--no-plots]\n"
-      "         [--orient-filter madgwick|best]\n"
+      "         [--orient-filter madgwick|best] [--best-set NAME=VALUE ...]\n"
       "  Replays DIR/motionN/node.trace.xz through the node loop with each method; prints the\n"
       "  paper's Tables 1 and 3 shape (per-axis RMSE [cm]) and writes OUTDIR/summary.json,\n"
       "  OUTDIR/motionN/<method>.csv, OUTDIR/motionN/reference.csv and SVG plots.\n"
       "  --orient-filter best: imu_euler and imu_rk4 run OrientEskf in Madgwick's place (their\n"
-      "  summary rows carry \"orient_filter\": \"best\"); default madgwick.\n";
+      "  summary rows carry \"orient_filter\": \"best\"); default madgwick.\n"
+      "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1 (its\n"
+      "  summary rows carry \"best_settings\"; names: host-sim/fusion/README.md).\n";
   std::string dir, out_dir;
   std::string methods = "imu_euler,imu_rk4,uwb,imu_uwb,imu_uwb_corrected,best";
   bool init_ref = false, plots = true;
   kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
+  kernels::ArmFusionParams<double> best_params{};
+  std::string best_label;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -269,6 +284,13 @@ int cmd_run_bundle(int argc, char** argv) {
         std::fprintf(stderr, "run-bundle: --orient-filter '%s': not madgwick or best\n", argv[i]);
         return 2;
       }
+    } else if (a == "--best-set" && i + 1 < argc) {
+      std::string error;
+      if (!fusion::apply_best_setting(argv[++i], "--best-set", best_params, error)) {
+        std::fprintf(stderr, "run-bundle: %s\n", error.c_str());
+        return 2;
+      }
+      best_label += (best_label.empty() ? "" : ",") + std::string(argv[i]);
     } else if (!a.empty() && a[0] != '-' && dir.empty()) {
       dir = a;
     } else {
@@ -314,11 +336,12 @@ int cmd_run_bundle(int argc, char** argv) {
       opt.method = m;
       opt.init_from_reference = init_ref;
       opt.orient_filter = orient_filter;
+      opt.best = best_params;
       NodeRunOutput out;
       std::fprintf(stderr, "run-bundle: motion %d, %s...\n", motion, app::to_string(m));
       if (!armnode::run_node_replay(tr, d + "/node.trace.xz", meta, opt, out, error) ||
-          !armnode::rmse_rows(meta, out, motion, app::to_string(m), rows, error,
-                              orient_label(opt)) ||
+          !armnode::rmse_rows(meta, out, motion, app::to_string(m), rows, error, orient_label(opt),
+                              m == app::ArmMethod::kBest ? best_label : std::string()) ||
           !armnode::write_estimate_csv(od + "/" + app::to_string(m) + ".csv", out, error)) {
         std::fprintf(stderr, "run-bundle: motion %d, %s: %s\n", motion, app::to_string(m),
                      error.c_str());

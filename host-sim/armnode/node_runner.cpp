@@ -103,6 +103,7 @@ bool node_params(const Recording& rec, const NodeRunOptions& opt, app::ArmNodePa
   p = app::ArmNodeParams<double>{};
   p.method = opt.method;
   p.orient_filter = opt.orient_filter;
+  p.best = opt.best;
   p.arm = rec.arm;
   for (int a = 0; a < app::kNodeAnchors; ++a)
     p.anchors_nav_m[a] = rec.anchors[static_cast<std::size_t>(a)].p_nav_m;

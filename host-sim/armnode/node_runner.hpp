@@ -31,6 +31,8 @@ struct NodeRunOptions {
   bool init_from_reference = false;
   /// The orientation filter of imu_euler and imu_rk4 (ArmNodeParams::orient_filter).
   kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
+  /// The `best` filter's parameters (ArmNodeParams::best; --best-set).
+  kernels::ArmFusionParams<double> best{};
   /// Trace header "producer" text (live runs that record).
   std::string producer = "host-sim";
   node::ArmBenchParams bench{};

@@ -12,7 +12,7 @@ namespace bracelet::hostsim::armnode {
 
 bool rmse_rows(const Recording& rec, const NodeRunOutput& out, int motion,
                const std::string& method, std::vector<RmseRow>& rows, std::string& error,
-               const std::string& orient_filter) {
+               const std::string& orient_filter, const std::string& best_settings) {
   sim::ArmRmse r;
   if (!sim::arm_rmse(rec, estimate_of(out), r, error)) return false;
   for (int u = 0; u < 2; ++u) {
@@ -24,6 +24,7 @@ bool rmse_rows(const Recording& rec, const NodeRunOutput& out, int motion,
       row.axis = static_cast<char>('x' + c);
       row.rmse_cm = u == 0 ? r.fa_cm[c] : r.ua_cm[c];
       row.orient_filter = orient_filter;
+      row.best_settings = best_settings;
       rows.push_back(row);
     }
   }
@@ -42,6 +43,7 @@ bool write_summary_json(const std::string& path, const std::vector<RmseRow>& row
     // 4 decimals (0.1 um): the summary is a golden file, compared exactly.
     o.set("rmse_cm", Json::number(std::round(r.rmse_cm * 1e4) / 1e4));
     if (!r.orient_filter.empty()) o.set("orient_filter", Json::string(r.orient_filter));
+    if (!r.best_settings.empty()) o.set("best_settings", Json::string(r.best_settings));
     a.push(o);
   }
   return write_text_file(path, a.dump(1) + "\n", error);

@@ -19,13 +19,17 @@ struct RmseRow {
   /// imu_euler/imu_rk4 run with OrientEskf in Madgwick's place: "best" (summary.json key
   /// "orient_filter"); empty for the default, Madgwick (no key).
   std::string orient_filter;
+  /// `best` run with settings changed by --best-set: "NAME=VALUE,..." as given (summary.json key
+  /// "best_settings"); empty for the defaults (no key).
+  std::string best_settings;
 };
 
 /// Appends the six rows (2 units x 3 axes) of one run against the recording's reference.
-/// `orient_filter`: RmseRow::orient_filter of the rows.
+/// `orient_filter`, `best_settings`: RmseRow's of the rows.
 bool rmse_rows(const Recording& rec, const NodeRunOutput& out, int motion,
                const std::string& method, std::vector<RmseRow>& rows, std::string& error,
-               const std::string& orient_filter = std::string());
+               const std::string& orient_filter = std::string(),
+               const std::string& best_settings = std::string());
 bool write_summary_json(const std::string& path, const std::vector<RmseRow>& rows,
                         std::string& error);
 /// The rows of one run: "unit x y z".

@@ -36,82 +36,6 @@ bool parse_num(const char* s, double& v) {
   return end != s && *end == '\0' && std::isfinite(v);
 }
 
-/// --set NAME=VALUE: the tuning knobs of ArmFusionParams by name.
-bool set_param(kernels::ArmFusionParams<double>& p, const std::string& kv, std::string& error) {
-  const auto eq = kv.find('=');
-  double v = 0;
-  if (eq == std::string::npos || !parse_num(kv.c_str() + eq + 1, v)) {
-    error = "--set '" + kv + "': expected NAME=NUMBER";
-    return false;
-  }
-  const std::string name = kv.substr(0, eq);
-  struct Knob {
-    const char* name;
-    double* value;
-  };
-  const Knob knobs[] = {{"gyr_noise", &p.gyr_noise_rad_s_rt_hz},
-                        {"gyr_bias_rw", &p.gyr_bias_rw_rad_s2_rt_hz},
-                        {"shoulder_rw", &p.shoulder_rw_m_rt_s},
-                        {"range_bias_rw", &p.range_bias_rw_m_rt_s},
-                        {"att0", &p.att0_sigma_rad},
-                        {"bias0", &p.bias0_sigma_rad_s},
-                        {"shoulder0", &p.shoulder0_sigma_m},
-                        {"range_bias0", &p.range_bias0_sigma_m},
-                        {"range_sigma", &p.range_sigma_m},
-                        {"range_gate", &p.range_gate_chi2},
-                        {"range_max", &p.range_max_innovation_m},
-                        {"acc_sigma", &p.acc_sigma},
-                        {"acc_dev_scale", &p.acc_dev_scale_m_s2},
-                        {"acc_reject", &p.acc_reject_m_s2},
-                        {"mag_sigma", &p.mag_sigma_rad},
-                        {"mag_norm_tol", &p.mag_norm_tol},
-                        {"mag_dip_tol", &p.mag_dip_tol},
-                        {"mag_gate", &p.mag_gate_chi2},
-                        {"elbow_sigma", &p.elbow_sigma_rad},
-                        {"acc_bias0", &p.acc_bias0_sigma_m_s2},
-                        {"acc_bias_rw", &p.acc_bias_rw_m_s2_rt_s},
-                        {"mag_bias0", &p.mag_bias0_sigma_uT},
-                        {"mag_bias_rw", &p.mag_bias_rw_uT_rt_s},
-                        {"acc_huber", &p.acc_huber_k},
-                        {"mag_huber", &p.mag_huber_k},
-                        {"acc_gate", &p.acc_gate_chi2},
-                        {"mag_innov_tau", &p.mag_innov_tau_s},
-                        {"mag_innov_tol", &p.mag_innov_tol_rad},
-                        {"gyr_scale0", &p.gyr_scale0_sigma},
-                        {"gyr_scale_rw", &p.gyr_scale_rw_rt_s},
-                        {"girdle0", &p.girdle0_sigma_m_per_rad},
-                        {"girdle_rw", &p.girdle_rw_m_per_rad_rt_s}};
-  for (const Knob& k : knobs) {
-    if (name == k.name) {
-      *k.value = v;
-      return true;
-    }
-  }
-  if (name == "aux_period") {
-    if (!(v >= 1 && v <= 100 && v == static_cast<int>(v))) {
-      error = "--set aux_period=" + kv.substr(eq + 1) + ": expected an integer 1..100";
-      return false;
-    }
-    p.aux_period_ticks = static_cast<int>(v);
-    return true;
-  }
-  if (name == "range_bias" || name == "acc_kin" || name == "mag" || name == "elbow" ||
-      name == "acc_bias" || name == "mag_bias" || name == "gyr_scale" || name == "girdle") {
-    bool& b = name == "range_bias"  ? p.estimate_range_bias
-              : name == "acc_kin"   ? p.acc_compensate_kinematics
-              : name == "mag"       ? p.use_magnetometer
-              : name == "acc_bias"  ? p.estimate_acc_bias
-              : name == "mag_bias"  ? p.estimate_mag_bias
-              : name == "gyr_scale" ? p.estimate_gyr_scale
-              : name == "girdle"    ? p.estimate_girdle
-                                    : p.use_elbow_constraint;
-    b = v != 0;
-    return true;
-  }
-  error = "--set: unknown parameter '" + name + "'";
-  return false;
-}
-
 /// --sim-set NAME=VALUE: a setting of the simulated profile (units as in simulator.hpp).
 bool set_sim(sim::SimProfile& p, const std::string& kv, std::string& error) {
   const auto eq = kv.find('=');
@@ -239,7 +163,7 @@ int cmd_eval_fusion(int argc, char** argv) {
       }
       (a == "--nlos" ? nlos : a == "--nlos-max" ? nlos_max : mag_uT) = v;
     } else if (a == "--set" && has) {
-      if (!set_param(fopt.params, argv[++i], error)) {
+      if (!fusion::apply_best_setting(argv[++i], "--set", fopt.params, error)) {
         std::fprintf(stderr, "eval-fusion: %s\n", error.c_str());
         return 2;
       }

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <random>
 #include <vector>
 
+#include "bracelet/app/best_settings.hpp"
 #include "bracelet/kernels/arm_fusion_smoother.hpp"
 #include "bracelet/kernels/quaternion.hpp"
 
@@ -23,6 +25,33 @@ struct RangeEvent {
 };
 
 }  // namespace
+
+bool apply_best_setting(const std::string& name_value, const char* option,
+                        kernels::ArmFusionParams<double>& params, std::string& error) {
+  const auto eq = name_value.find('=');
+  const std::string name = name_value.substr(0, eq == std::string::npos ? 0 : eq);
+  double v = 0;
+  char* end = nullptr;
+  if (eq != std::string::npos) v = std::strtod(name_value.c_str() + eq + 1, &end);
+  if (eq == std::string::npos || name.empty() || end == name_value.c_str() + eq + 1 ||
+      *end != '\0' || !std::isfinite(v)) {
+    error = std::string(option) + " '" + name_value + "': expected NAME=NUMBER";
+    return false;
+  }
+  switch (app::set_best_param(params, name.c_str(), v)) {
+    case app::BestSetStatus::kOk:
+      return true;
+    case app::BestSetStatus::kUnknownName:
+      error = std::string(option) + ": unknown parameter '" + name +
+              "' (known: " + app::kBestSettingNames + ")";
+      return false;
+    case app::BestSetStatus::kBadValue:
+      break;
+  }
+  error = std::string(option) + " " + name_value +
+          ": a switch takes 0 or 1, aux_period an integer 1..100";
+  return false;
+}
 
 bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
                 std::string& error) {

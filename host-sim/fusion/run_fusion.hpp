@@ -32,6 +32,12 @@ struct FusionRunResult {
 bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
                 std::string& error);
 
+/// One `NAME=VALUE` setting of ArmFusionParams (app/best_settings.hpp's names; `option` names the
+/// command-line option or configuration key in the error). False with error, nothing changed, on
+/// a malformed text, an unknown name or a bad value.
+bool apply_best_setting(const std::string& name_value, const char* option,
+                        kernels::ArmFusionParams<double>& params, std::string& error);
+
 /// Magnetic disturbance near the forearm (issue 8): a nav-frame field of `uT` along +x (east, the
 /// worst direction for heading) ramped linearly from t_start_s over ramp_s and then held, added to
 /// the forearm magnetometer through the reference orientation (sensor = segment frame). Needs

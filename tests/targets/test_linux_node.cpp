@@ -115,7 +115,7 @@ TEST(LinuxConfig, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of(with_line(4, "bus = i2c")), "node.conf:4: imu.bus: given twice");
   EXPECT_EQ(error_of(with_line(6, "[gpoi]")),
             "node.conf:6: unknown section [gpoi] (imu, gpio, uwb, anchors, arm, output, node, "
-            "upper_arm, forearm)");
+            "upper_arm, forearm, best)");
   EXPECT_EQ(error_of(with_line(7, "chip")), "node.conf:7: 'chip' is not 'key = value'");
   EXPECT_EQ(error_of(with_line(7, "chip =")), "node.conf:7: gpio.chip: no value");
   EXPECT_EQ(error_of(with_line(3, "bus = i2c")),
@@ -281,7 +281,10 @@ const char kArmGood[] =
     "forearm.tag_offset_m = 0 -0.02 0.01\n"
     "[output]\n"
     "path = -\n"
-    "format = binary\n";
+    "format = binary\n"
+    "[best]\n"
+    "girdle = 1\n"
+    "range_sigma = 0.08\n";
 
 TEST(LinuxArmConfig, ParsesEveryKey) {
   NodeConfig c;
@@ -316,6 +319,9 @@ TEST(LinuxArmConfig, ParsesEveryKey) {
   EXPECT_EQ(p.arm.forearm.tag_offset_m.y(), -0.02);
   EXPECT_EQ(p.anchors_nav_m[1].x(), 3.0);
   EXPECT_EQ(p.orient_filter, bracelet::kernels::OrientFilterKind::kMadgwick);  // the default
+  EXPECT_TRUE(p.best.estimate_girdle);  // [best], off by default
+  EXPECT_EQ(p.best.range_sigma_m, 0.08);
+  EXPECT_EQ(p.best.acc_sigma, bracelet::kernels::ArmFusionParams<double>{}.acc_sigma);
   std::string t = kArmGood;
   const std::string units = "units = 2\n";
   t.replace(t.find(units), units.size(), units + "orient_filter = best\n");
@@ -355,7 +361,13 @@ TEST(LinuxArmConfig, ErrorsNameFileAndKey) {
   fails(edit("tag_address = 0x0B07", "tag_addr = 0x0B07"),
         "arm.conf:19: forearm.tag_addr: unknown key");
   fails(edit("units = 2", "units = 1"), "[forearm] forearm.");
-  fails(edit("loop = arm", "loop = imu"), "unit sections need node.loop = arm");
+  fails(edit("loop = arm", "loop = imu"), "this section needs node.loop = arm");
+  fails(edit("girdle = 1", "girdle = 2"), "arm.conf:37: best.girdle: '2': a switch takes 0 or 1");
+  fails(edit("girdle = 1", "girdel = 1"), "arm.conf:37: best.girdel: unknown parameter (known: ");
+  fails(edit("range_sigma = 0.08", "range_sigma = 8 cm"),
+        "arm.conf:38: best.range_sigma: '8 cm' is not a number");
+  fails(edit("method = best", "method = imu_rk4"),
+        "best.girdle: [best] is used with node.method = best only");
 }
 
 /// The first `seconds` of a simulated trial (every stream cut at the same time).

@@ -57,6 +57,10 @@
 //   forearm.offset_m = 0.03 0 -0.22    the unit from the elbow [m]
 //   forearm.tag_offset_m = 0 -0.03 0   the tag from the unit [m]
 //   (offsets: each coordinate within +-1 m)
+//   [best] with method = best: the filter's parameters by name, NAME = NUMBER (SI units; the
+//                               names of app/best_settings.hpp, listed in host-sim/fusion/
+//                               README.md), e.g. girdle = 1 (the optional shoulder-girdle
+//                               states); switches take 0 or 1           defaults ArmFusionParams'
 #pragma once
 
 #include <cstddef>
@@ -64,6 +68,7 @@
 #include <string>
 #include <vector>
 
+#include "bracelet/kernels/arm_fusion.hpp"
 #include "bracelet/kernels/orient_filter.hpp"
 
 namespace bracelet::linux_node {
@@ -125,6 +130,8 @@ struct NodeConfig {
   ArmSegment arm_segment = ArmSegment::kForearm;
   double upper_arm_length_m = 0.30;
   double forearm_length_m = 0.25;
+  /// [best]: the best filter's parameters (set_best_param).
+  kernels::ArmFusionParams<double> best{};
 
   std::string output_path = "-";
 };

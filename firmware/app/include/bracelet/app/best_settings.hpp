@@ -1,0 +1,102 @@
+// The settings of the `best` arm filter (kernels::ArmFusionParams) by name, shared by every front
+// end that lets a user change them: host-sim eval-fusion `--set`, run-recording / run-bundle
+// `--best-set`, and the Linux program's `best.NAME = VALUE` configuration keys. One table, so the
+// names, units and checks are the same everywhere (host-sim/fusion/README.md lists them).
+// Pure: no heap, no I/O.
+#pragma once
+
+#include <cstring>
+
+#include "bracelet/kernels/arm_fusion.hpp"
+
+namespace bracelet::app {
+
+enum class BestSetStatus {
+  kOk,
+  kUnknownName,
+  kBadValue,  ///< a switch that is not 0 or 1, or aux_period that is not an integer 1..100
+};
+
+/// The names set_best_param knows, for help and error texts.
+inline constexpr const char* kBestSettingNames =
+    "gyr_noise, gyr_bias_rw, shoulder_rw, range_bias_rw, att0, bias0, shoulder0, range_bias0, "
+    "range_sigma, range_gate, range_max, acc_sigma, acc_dev_scale, acc_reject, acc_gate, "
+    "acc_huber, acc_bias0, acc_bias_rw, mag_sigma, mag_norm_tol, mag_dip_tol, mag_gate, "
+    "mag_huber, mag_innov_tau, mag_innov_tol, mag_bias0, mag_bias_rw, elbow_sigma, gyr_scale0, "
+    "gyr_scale_rw, girdle0, girdle_rw, aux_period (integer 1-100); switches (0/1): range_bias, "
+    "acc_bias, mag_bias, gyr_scale, girdle, acc_kin, mag, elbow";
+
+/// Sets the parameter `name` (SI units, as the ArmFusionParams member it names) to `value`.
+/// Nothing changes unless kOk.
+template <typename T>
+BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, double value) {
+  struct Number {
+    const char* name;
+    T kernels::ArmFusionParams<T>::*member;
+  };
+  using P = kernels::ArmFusionParams<T>;
+  static constexpr Number kNumbers[] = {{"gyr_noise", &P::gyr_noise_rad_s_rt_hz},
+                                        {"gyr_bias_rw", &P::gyr_bias_rw_rad_s2_rt_hz},
+                                        {"shoulder_rw", &P::shoulder_rw_m_rt_s},
+                                        {"range_bias_rw", &P::range_bias_rw_m_rt_s},
+                                        {"att0", &P::att0_sigma_rad},
+                                        {"bias0", &P::bias0_sigma_rad_s},
+                                        {"shoulder0", &P::shoulder0_sigma_m},
+                                        {"range_bias0", &P::range_bias0_sigma_m},
+                                        {"range_sigma", &P::range_sigma_m},
+                                        {"range_gate", &P::range_gate_chi2},
+                                        {"range_max", &P::range_max_innovation_m},
+                                        {"acc_sigma", &P::acc_sigma},
+                                        {"acc_dev_scale", &P::acc_dev_scale_m_s2},
+                                        {"acc_reject", &P::acc_reject_m_s2},
+                                        {"acc_gate", &P::acc_gate_chi2},
+                                        {"acc_huber", &P::acc_huber_k},
+                                        {"acc_bias0", &P::acc_bias0_sigma_m_s2},
+                                        {"acc_bias_rw", &P::acc_bias_rw_m_s2_rt_s},
+                                        {"mag_sigma", &P::mag_sigma_rad},
+                                        {"mag_norm_tol", &P::mag_norm_tol},
+                                        {"mag_dip_tol", &P::mag_dip_tol},
+                                        {"mag_gate", &P::mag_gate_chi2},
+                                        {"mag_huber", &P::mag_huber_k},
+                                        {"mag_innov_tau", &P::mag_innov_tau_s},
+                                        {"mag_innov_tol", &P::mag_innov_tol_rad},
+                                        {"mag_bias0", &P::mag_bias0_sigma_uT},
+                                        {"mag_bias_rw", &P::mag_bias_rw_uT_rt_s},
+                                        {"elbow_sigma", &P::elbow_sigma_rad},
+                                        {"gyr_scale0", &P::gyr_scale0_sigma},
+                                        {"gyr_scale_rw", &P::gyr_scale_rw_rt_s},
+                                        {"girdle0", &P::girdle0_sigma_m_per_rad},
+                                        {"girdle_rw", &P::girdle_rw_m_per_rad_rt_s}};
+  struct Switch {
+    const char* name;
+    bool kernels::ArmFusionParams<T>::*member;
+  };
+  static constexpr Switch kSwitches[] = {
+      {"range_bias", &P::estimate_range_bias}, {"acc_bias", &P::estimate_acc_bias},
+      {"mag_bias", &P::estimate_mag_bias},     {"gyr_scale", &P::estimate_gyr_scale},
+      {"girdle", &P::estimate_girdle},         {"acc_kin", &P::acc_compensate_kinematics},
+      {"mag", &P::use_magnetometer},           {"elbow", &P::use_elbow_constraint}};
+  for (const Number& n : kNumbers) {
+    if (std::strcmp(name, n.name) == 0) {
+      p.*n.member = T(value);
+      return BestSetStatus::kOk;
+    }
+  }
+  for (const Switch& s : kSwitches) {
+    if (std::strcmp(name, s.name) == 0) {
+      if (value != 0.0 && value != 1.0) return BestSetStatus::kBadValue;
+      p.*s.member = value != 0.0;
+      return BestSetStatus::kOk;
+    }
+  }
+  if (std::strcmp(name, "aux_period") == 0) {
+    if (!(value >= 1 && value <= 100) || value != static_cast<double>(static_cast<int>(value))) {
+      return BestSetStatus::kBadValue;
+    }
+    p.aux_period_ticks = static_cast<int>(value);
+    return BestSetStatus::kOk;
+  }
+  return BestSetStatus::kUnknownName;
+}
+
+}  // namespace bracelet::app

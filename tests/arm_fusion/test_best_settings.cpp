@@ -1,0 +1,94 @@
+// The best filter's settings by name (app/best_settings.hpp), as eval-fusion --set, run-bundle
+// --best-set and the Linux program's [best] section use them.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <new>
+#include <string>
+
+#include "bracelet/app/best_settings.hpp"
+#include "fusion/run_fusion.hpp"
+
+namespace {
+
+namespace app = bracelet::app;
+namespace k = bracelet::kernels;
+
+/// Default parameters in zeroed storage, so that memcmp sees the members only (the padding stays
+/// zero: set_best_param writes members).
+struct ZeroedParams {
+  alignas(k::ArmFusionParams<double>) unsigned char buf[sizeof(k::ArmFusionParams<double>)];
+  k::ArmFusionParams<double>* p;
+  ZeroedParams() {
+    std::memset(buf, 0, sizeof buf);
+    p = ::new (static_cast<void*>(buf)) k::ArmFusionParams<double>();
+  }
+  ZeroedParams(const ZeroedParams& o) : p(reinterpret_cast<k::ArmFusionParams<double>*>(buf)) {
+    std::memcpy(buf, o.buf, sizeof buf);
+  }
+  ZeroedParams& operator=(const ZeroedParams&) = delete;
+  bool same(const ZeroedParams& o) const { return std::memcmp(buf, o.buf, sizeof buf) == 0; }
+};
+
+TEST(BestSettings, EveryNameOfTheListSetsAParameter) {
+  // Each name in kBestSettingNames (before the switches) is accepted and changes the params.
+  const std::string names = app::kBestSettingNames;
+  const std::string numbers = names.substr(0, names.find(" (integer"));
+  std::size_t begin = 0;
+  int count = 0;
+  while (begin < numbers.size()) {
+    std::size_t end = numbers.find(", ", begin);
+    if (end == std::string::npos) end = numbers.size();
+    const std::string name = numbers.substr(begin, end - begin);
+    const ZeroedParams defaults;
+    ZeroedParams z;
+    const double v = name == "aux_period" ? 7.0 : 0.123;
+    EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), v), app::BestSetStatus::kOk) << name;
+    EXPECT_FALSE(z.same(defaults)) << name;
+    ++count;
+    begin = end + 2;
+  }
+  EXPECT_EQ(count, 33);
+  k::ArmFusionParams<float> f;
+  ASSERT_EQ(app::set_best_param(f, "range_sigma", 0.08), app::BestSetStatus::kOk);
+  EXPECT_EQ(f.range_sigma_m, 0.08f);
+  ASSERT_EQ(app::set_best_param(f, "aux_period", 4), app::BestSetStatus::kOk);
+  EXPECT_EQ(f.aux_period_ticks, 4);
+}
+
+TEST(BestSettings, SwitchesTakeZeroOrOneAndBadInputChangesNothing) {
+  ZeroedParams z;
+  k::ArmFusionParams<double>& p = *z.p;
+  EXPECT_FALSE(p.estimate_girdle);
+  ASSERT_EQ(app::set_best_param(p, "girdle", 1), app::BestSetStatus::kOk);
+  EXPECT_TRUE(p.estimate_girdle);
+  ASSERT_EQ(app::set_best_param(p, "mag", 0), app::BestSetStatus::kOk);
+  EXPECT_FALSE(p.use_magnetometer);
+  const ZeroedParams before(z);
+  EXPECT_EQ(app::set_best_param(p, "elbow", 2), app::BestSetStatus::kBadValue);
+  EXPECT_EQ(app::set_best_param(p, "aux_period", 3.5), app::BestSetStatus::kBadValue);
+  EXPECT_EQ(app::set_best_param(p, "aux_period", 0), app::BestSetStatus::kBadValue);
+  EXPECT_EQ(app::set_best_param(p, "aux_period", 101), app::BestSetStatus::kBadValue);
+  EXPECT_EQ(app::set_best_param(p, "range_sigma_m", 0.1), app::BestSetStatus::kUnknownName);
+  EXPECT_TRUE(z.same(before));
+}
+
+TEST(BestSettings, HostTextFormNamesTheOptionInItsErrors) {
+  using bracelet::hostsim::fusion::apply_best_setting;
+  k::ArmFusionParams<double> p;
+  std::string error;
+  ASSERT_TRUE(apply_best_setting("girdle0=0.02", "--set", p, error)) << error;
+  EXPECT_EQ(p.girdle0_sigma_m_per_rad, 0.02);
+  EXPECT_FALSE(apply_best_setting("girdle0", "--best-set", p, error));
+  EXPECT_EQ(error, "--best-set 'girdle0': expected NAME=NUMBER");
+  EXPECT_FALSE(apply_best_setting("girdle0=2cm", "--best-set", p, error));
+  EXPECT_EQ(error, "--best-set 'girdle0=2cm': expected NAME=NUMBER");
+  EXPECT_FALSE(apply_best_setting("=1", "--set", p, error));
+  EXPECT_FALSE(apply_best_setting("girdel=1", "--set", p, error));
+  EXPECT_EQ(error.rfind("--set: unknown parameter 'girdel' (known: gyr_noise,", 0), 0u) << error;
+  EXPECT_FALSE(apply_best_setting("girdle=3", "--set", p, error));
+  EXPECT_EQ(error, "--set girdle=3: a switch takes 0 or 1, aux_period an integer 1..100");
+  EXPECT_EQ(p.girdle0_sigma_m_per_rad, 0.02);
+}
+
+}  // namespace
