@@ -357,9 +357,11 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
   std::normal_distribution<double> n(0, 1);
   const k::ArmParams<double> arm{};
   constexpr int N = k::kArmFusionN;
-  for (const bool scale : {true, false}) {
+  for (const int variant : {0, 1, 2}) {  // scale and girdle, scale only, neither
+    const bool scale = variant < 2, girdle = variant == 0;
     k::ArmFusionParams<double> prm{};
     prm.estimate_gyr_scale = scale;
+    prm.estimate_girdle = girdle;
     k::ArmFusion<double> f(arm, prm);
     f.state().x = random_state(rng);
     f.state().gyr_prev_ua_rad_s = V3(0.3, -1.0, 0.5);
@@ -372,6 +374,10 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
     if (!scale) {  // what the filter holds without scale estimation: zero scale rows and columns
       P0.middleRows<6>(I::kGyrScaleUa).setZero();
       P0.middleCols<6>(I::kGyrScaleUa).setZero();
+    }
+    if (!girdle) {  // held: zero rows and columns, which the propagation leaves out
+      P0.middleRows<3>(I::kGirdle).setZero();
+      P0.middleCols<3>(I::kGirdle).setZero();
     }
     f.state().P = P0;
     // Q: the diagonal the propagation adds, measured on a zero P.
@@ -387,8 +393,8 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
     Fa.block<3, 3>(I::kAttUa, I::kGyrScaleUa) = F.F_att_scale_ua;
     Fa.block<3, 3>(I::kAttFa, I::kGyrScaleFa) = F.F_att_scale_fa;
     const k::FusionMat<double> want = Fa * P0 * Fa.transpose() + fq.state().P;
-    EXPECT_LT((f.state().P - want).norm(), 1e-14 * want.norm()) << scale;
-    EXPECT_EQ((f.state().P - f.state().P.transpose()).norm(), 0.0) << scale;
+    EXPECT_LT((f.state().P - want).norm(), 1e-14 * want.norm()) << variant;
+    EXPECT_EQ((f.state().P - f.state().P.transpose()).norm(), 0.0) << variant;
     // Q itself: diagonal, the attitude's angle random walk positive.
     const k::FusionMat<double>& Q = fq.state().P;
     EXPECT_EQ((Q - k::FusionMat<double>(Q.diagonal().asDiagonal())).norm(), 0.0);

@@ -768,14 +768,26 @@ class ArmFusion {
     // stay zero when the scale is not estimated (zero prior, zero noise), so K is skipped then.
     FusionMat<T>& P = state_.P;
     const bool scale = params_.estimate_gyr_scale;
+    // Only the active columns (active_states(): the held girdle block's rows and columns of P are
+    // zero and stay zero).
+    const int n = active_states();
     Eigen::Matrix<T, 6, kArmFusionN> A;
-    A.template topRows<3>() =
-        P.template middleRows<3>(Idx::kAttUa) + G_ua * P.template middleRows<3>(Idx::kBiasUa);
-    A.template bottomRows<3>() =
-        P.template middleRows<3>(Idx::kAttFa) + G_fa * P.template middleRows<3>(Idx::kBiasFa);
-    if (scale) {
-      A.template topRows<3>() += K_ua * P.template middleRows<3>(Idx::kGyrScaleUa);
-      A.template bottomRows<3>() += K_fa * P.template middleRows<3>(Idx::kGyrScaleFa);
+    for (int c = 0; c < n; ++c) {
+      for (int r = 0; r < 3; ++r) {
+        T a_ua = P(Idx::kAttUa + r, c), a_fa = P(Idx::kAttFa + r, c);
+        for (int j = 0; j < 3; ++j) {
+          a_ua += G_ua(r, j) * P(Idx::kBiasUa + j, c);
+          a_fa += G_fa(r, j) * P(Idx::kBiasFa + j, c);
+        }
+        if (scale) {
+          for (int j = 0; j < 3; ++j) {
+            a_ua += K_ua(r, j) * P(Idx::kGyrScaleUa + j, c);
+            a_fa += K_fa(r, j) * P(Idx::kGyrScaleFa + j, c);
+          }
+        }
+        A(r, c) = a_ua;
+        A(3 + r, c) = a_fa;
+      }
     }
     Eigen::Matrix<T, 6, 6> att = A.template leftCols<6>();
     att.template leftCols<3>() += A.template middleCols<3>(Idx::kBiasUa) * G_ua.transpose();
@@ -785,9 +797,12 @@ class ArmFusion {
       att.template rightCols<3>() += A.template middleCols<3>(Idx::kGyrScaleFa) * K_fa.transpose();
     }
     P.template topLeftCorner<6, 6>() = (att + att.transpose()) * T(0.5);
-    P.template block<6, kArmFusionN - 6>(0, 6) = A.template rightCols<kArmFusionN - 6>();
-    P.template block<kArmFusionN - 6, 6>(6, 0) =
-        A.template rightCols<kArmFusionN - 6>().transpose();
+    for (int c = 6; c < n; ++c) {
+      for (int r = 0; r < 6; ++r) {
+        P(r, c) = A(r, c);
+        P(c, r) = A(r, c);
+      }
+    }
     const T qa = params_.gyr_noise_rad_s_rt_hz * params_.gyr_noise_rad_s_rt_hz * dt;
     const T qb = params_.gyr_bias_rw_rad_s2_rt_hz * params_.gyr_bias_rw_rad_s2_rt_hz * dt;
     const T qs = params_.shoulder_rw_m_rt_s * params_.shoulder_rw_m_rt_s * dt;
@@ -1011,6 +1026,10 @@ class ArmFusion {
   }
 
  private:
+  /// The leading states the propagation and the updates touch: all, or without the girdle block
+  /// when it is held (its rows and columns of P are zero then).
+  int active_states() const { return params_.estimate_girdle ? kArmFusionN : Idx::kGirdle; }
+
   /// True on the last tick of a window of the accelerometer / magnetometer / elbow updates.
   bool window_ends() const { return params_.aux_period_ticks <= 1 || state_.aux_left == 0; }
 
@@ -1029,7 +1048,7 @@ class ArmFusion {
     const FusionMat<T>& P = state_.P;
     FusionVec<T> ph = FusionVec<T>::Zero();
     // The girdle states are the last block: held, they are left out of the update entirely.
-    const int n_active = params_.estimate_girdle ? kArmFusionN : Idx::kGirdle;
+    const int n_active = active_states();
     int nz[kArmFusionN];
     int nnz = 0;
     for (int j = 0; j < n_active; ++j) {
