@@ -243,3 +243,64 @@ TEST(UwbRcv, RxPowerSigmaNotWorseOnAnySequence) {
     EXPECT_LE(a.rmse_h, b.rmse_h) << k;
   }
 }
+
+// The structured time update (row and column operations on the used block) against the dense
+// F P F^T + Q it replaced, for both motion models and every kind of bias state.
+TEST(UwbRobustPredict, EqualsTheDenseTransition) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd(0, 1);
+  for (const auto motion :
+       {bk::UwbMotionModel::kConstantVelocity, bk::UwbMotionModel::kRandomWalk}) {
+    for (const auto kind :
+         {bk::UwbBiasStates::kNone, bk::UwbBiasStates::kCommon, bk::UwbBiasStates::kPerAnchor}) {
+      bk::UwbRobustParams<double> p;
+      p.motion = motion;
+      p.bias_states = kind;
+      p.bias_sigma_m = 0.1;
+      p.bias_tau_s = 5;
+      bk::UwbRobustEkf<double> f(p);
+      bk::UwbAnchor<double> an[kAnchorCount];
+      for (int i = 0; i < kAnchorCount; ++i) an[i].p_nav_m = kAnchors[i];
+      ASSERT_TRUE(f.set_anchors(an, kAnchorCount));
+      const int nb = kind == bk::UwbBiasStates::kNone     ? 0
+                     : kind == bk::UwbBiasStates::kCommon ? 1
+                                                          : kAnchorCount;
+      const int n = 6 + nb;
+      Eigen::MatrixXd a(n, n);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) a(i, j) = nd(rng);
+      bk::MatN<double, kN> P0 = bk::MatN<double, kN>::Zero();
+      P0.topLeftCorner(n, n) = a * a.transpose() * 0.01;
+      bk::VecN<double, kN> x0 = bk::VecN<double, kN>::Zero();
+      for (int i = 0; i < n; ++i) x0(i) = nd(rng);
+      if (motion == bk::UwbMotionModel::kRandomWalk) {  // velocity held at zero
+        P0.middleRows<3>(3).setZero();
+        P0.middleCols<3>(3).setZero();
+        x0.segment<3>(3).setZero();
+      }
+      f.state().P = P0;
+      f.state().x = x0;
+      const double dt = 0.05;
+      f.predict(dt);
+      bk::MatN<double, kN> F = bk::MatN<double, kN>::Identity(), Q = bk::MatN<double, kN>::Zero();
+      if (motion == bk::UwbMotionModel::kConstantVelocity) {
+        F.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() * dt;
+        const double q = p.acc_psd_m2_s3;
+        Q.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() * (q * dt * dt * dt / 3);
+        Q.block<3, 3>(0, 3) = Q.block<3, 3>(3, 0) = Eigen::Matrix3d::Identity() * (q * dt * dt / 2);
+        Q.block<3, 3>(3, 3) = Eigen::Matrix3d::Identity() * (q * dt);
+      } else {
+        Q.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() * (p.pos_psd_m2_s * dt);
+      }
+      const double phi = 1 - dt / p.bias_tau_s;
+      for (int i = 0; i < nb; ++i) {
+        F(6 + i, 6 + i) = phi;
+        Q(6 + i, 6 + i) = p.bias_sigma_m * p.bias_sigma_m * (1 - phi * phi);
+      }
+      const bk::MatN<double, kN> want = F * P0 * F.transpose() + Q;
+      EXPECT_LT((f.state().P - want).norm(), 1e-15 * want.norm() + 1e-18) << n;
+      EXPECT_EQ((f.state().P - f.state().P.transpose()).norm(), 0.0);
+      EXPECT_LT((f.state().x - F * x0).norm(), 1e-15) << n;
+    }
+  }
+}

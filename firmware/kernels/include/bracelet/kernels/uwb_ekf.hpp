@@ -348,32 +348,56 @@ class UwbRobustEkf {
   /// Time update by dt_s (CV: F = [I dt I; 0 I], white-noise acceleration; RW: P_pp += q dt;
   /// bias states: first-order Gauss-Markov, see UwbRobustParams::bias_sigma_m).
   void predict(T dt_s) {
-    MatN<T, kN> F = MatN<T, kN>::Identity();
-    MatN<T, kN> Q = MatN<T, kN>::Zero();
-    if (params_.motion == UwbMotionModel::kConstantVelocity) {
-      F.template block<3, 3>(0, 3) = Mat3<T>::Identity() * dt_s;
+    // F P F^T as row then column operations on the used block (n = 6 + bias_count(); the rest of
+    // P is zero): F = I except p += dt v (constant velocity) and b *= phi. O(n^2), where the dense
+    // product was 2 * 14^3 multiply-adds per range (the same result, tested against it).
+    const bool cv = params_.motion == UwbMotionModel::kConstantVelocity;
+    const int nb = bias_count();
+    const int n = 6 + nb;
+    T phi = T(1);
+    if (nb > 0) {
+      phi = T(1) - dt_s / params_.bias_tau_s;
+      if (phi < T(0)) phi = T(0);
+    }
+    MatN<T, kN>& P = state_.P;
+    if (cv) state_.x.template head<3>() += state_.x.template segment<3>(3) * dt_s;
+    for (int i = 0; i < nb; ++i) state_.x(6 + i) *= phi;
+    for (int c = 0; c < n; ++c) {  // rows: F P
+      if (cv) {
+        for (int r = 0; r < 3; ++r) P(r, c) += P(3 + r, c) * dt_s;
+      }
+      for (int i = 0; i < nb; ++i) P(6 + i, c) *= phi;
+    }
+    for (int r = 0; r < n; ++r) {  // columns: (F P) F^T
+      if (cv) {
+        for (int c = 0; c < 3; ++c) P(r, c) += P(r, 3 + c) * dt_s;
+      }
+      for (int i = 0; i < nb; ++i) P(r, 6 + i) *= phi;
+    }
+    if (cv) {
       const T q = params_.acc_psd_m2_s3;
       const T dt2 = dt_s * dt_s;
-      Q.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (q * dt2 * dt_s / T(3));
-      Q.template block<3, 3>(0, 3) = Mat3<T>::Identity() * (q * dt2 / T(2));
-      Q.template block<3, 3>(3, 0) = Mat3<T>::Identity() * (q * dt2 / T(2));
-      Q.template block<3, 3>(3, 3) = Mat3<T>::Identity() * (q * dt_s);
+      for (int i = 0; i < 3; ++i) {
+        P(i, i) += q * dt2 * dt_s / T(3);
+        P(i, 3 + i) += q * dt2 / T(2);
+        P(3 + i, i) += q * dt2 / T(2);
+        P(3 + i, 3 + i) += q * dt_s;
+      }
     } else {
-      Q.template block<3, 3>(0, 0) = Mat3<T>::Identity() * (params_.pos_psd_m2_s * dt_s);
+      for (int i = 0; i < 3; ++i) P(i, i) += params_.pos_psd_m2_s * dt_s;
     }
-    if (bias_states()) {
-      T phi = T(1) - dt_s / params_.bias_tau_s;
-      if (phi < T(0)) phi = T(0);
+    if (nb > 0) {
       const T sb = params_.bias_sigma_m;
       const T qb = sb * sb * (T(1) - phi * phi);
-      for (int i = 0; i < bias_count(); ++i) {
-        F(6 + i, 6 + i) = phi;
-        Q(6 + i, 6 + i) = qb;
+      for (int i = 0; i < nb; ++i) P(6 + i, 6 + i) += qb;
+    }
+    for (int c = 0; c < n; ++c) {  // exactly symmetric
+      for (int r = 0; r < c; ++r) {
+        const T m = (P(r, c) + P(c, r)) * T(0.5);
+        P(r, c) = m;
+        P(c, r) = m;
       }
     }
-    state_.x = F * state_.x;
-    state_.P = F * state_.P * F.transpose() + Q;
-    state_.P = symmetric(state_.P);
   }
 
   /// (M + M^T) / 2 through a temporary (assigning it to M directly would alias).
