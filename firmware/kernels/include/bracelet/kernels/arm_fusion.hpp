@@ -19,7 +19,7 @@
 //   glenohumeral centre at s + g e, e the humeral elevation.
 //   Error state (44): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
 //   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8), dk_ua, dk_fa, dg]; with the girdle held
-//   the updates run on the first 41 (rank1_update's n_active), at the cost of before (41). Why the
+//   the propagation and updates run on the first 41 (active_states()), as cheap as before. Why the
 //   sensor biases: a 20 mg accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg
 //   heading error, i.e. 1-2 cm at the wrist, the largest errors left once UWB holds the chain; all
 //   are body-fixed, so as the arm turns they become visible to the ranges
@@ -200,8 +200,9 @@ struct ArmFusionParams {
   /// (scapulohumeral rhythm: several cm at 90 deg of elevation), which the fixed shoulder above
   /// cannot follow (its random walk is mm per minute). Modelled as s + g e with e the humeral
   /// elevation and g a constant nav-frame gain per subject [m/rad], estimated from the ranges.
-  /// Initial sigma per axis [m/rad] (0.03: 5 cm at 90 deg as 2 sigma, a physiological range,
-  /// not tuned) and random walk [m/rad/sqrt(s)]; false: held at zero (the rigid model).
+  /// Initial sigma per axis [m/rad] (default 0.01, chosen on paper-real seeds 1-2 among 0.01,
+  /// 0.02, 0.03 and 0.05; host-sim/fusion/README.md) and random walk [m/rad/sqrt(s)] (not tuned);
+  /// false (default): held at zero, the rigid model, and left out of every update.
   T girdle0_sigma_m_per_rad = T(0.01);
   T girdle_rw_m_per_rad_rt_s = T(1e-4);
   bool estimate_girdle = false;
@@ -246,8 +247,8 @@ struct ArmFusionParams {
   /// nav-frame vectors C(q_k) (f_k - b_a) and C(q_k) (m_k - b_m) over the window, their variances
   /// are divided by the window's sample count (the same information per second), a sample that
   /// fails its per-sample check (impact, disturbed field) is left out (acc) or spoils its window
-  /// (mag). 1: every tick, on that tick's sample. Default 5 (20 Hz): on the held-out simulated
-  /// trials within 0.01 cm of 1 (host-sim/fusion/README.md), at a fifth of those updates' cost.
+  /// (mag). 1: every tick, on that tick's sample. Default 10 (10 Hz): on the held-out simulated
+  /// trials within 0.01 cm of 1 (host-sim/fusion/README.md), at a tenth of those updates' cost.
   int aux_period_ticks = 10;
 };
 
