@@ -462,6 +462,38 @@ TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
   }
 }
 
+TEST(ArmFusionModels, TheSparseUpdateOnTheLeadingBlockEqualsTheFullOne) {
+  // Held trailing states (zero rows and columns, as the filter's girdle block when held):
+  // n_active leaves them out and gives the full update's result; a non-zero ph there is a fault.
+  std::mt19937 rng(17);
+  constexpr int N = k::kArmFusionN;
+  constexpr int kHeld = N - I::kGirdle;
+  using Vec = Eigen::Matrix<double, N, 1>;
+  for (int t = 0; t < 10; ++t) {
+    UpdateCase c = random_update_case(rng);
+    c.P.bottomRows<kHeld>().setZero();
+    c.P.rightCols<kHeld>().setZero();
+    c.h(0) = 0.5;  // at least one active column
+    const Vec ph = c.P * c.h.transpose();
+    ASSERT_EQ(ph.tail<kHeld>().norm(), 0.0);
+    Vec x_full = Vec::Zero(), x_lead = Vec::Zero();
+    k::FusionMat<double> P_full = c.P, P_lead = c.P;
+    const double s = c.h.dot(ph.transpose()) + c.r;
+    ASSERT_EQ((k::rank1_update<double, N>(x_full, P_full, ph, s, c.y)),
+              k::UwbUpdateStatus::kApplied);
+    ASSERT_EQ((k::rank1_update<double, N>(x_lead, P_lead, ph, s, c.y, I::kGirdle)),
+              k::UwbUpdateStatus::kApplied);
+    EXPECT_EQ(x_lead, x_full);
+    EXPECT_EQ(P_lead, P_full);
+    Vec ph_bad = ph;
+    ph_bad(N - 1) = 1e-3;
+    const k::FusionMat<double> P0 = P_lead;
+    EXPECT_EQ((k::rank1_update<double, N>(x_lead, P_lead, ph_bad, s, c.y, I::kGirdle)),
+              k::UwbUpdateStatus::kNumericalFault);
+    EXPECT_EQ(P_lead, P0);
+  }
+}
+
 TEST(ArmFusionModels, TheSparseUpdateRejectsBadInputAndLeavesStateUntouched) {
   constexpr int N = k::kArmFusionN;
   Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();

@@ -201,7 +201,8 @@ struct ArmFusionParams {
   /// cannot follow (its random walk is mm per minute). Modelled as s + g e with e the humeral
   /// elevation and g a constant nav-frame gain per subject [m/rad], estimated from the ranges.
   /// Initial sigma per axis [m/rad] (default 0.01, chosen on paper-real seeds 1-2 among 0.01,
-  /// 0.02, 0.03 and 0.05; host-sim/fusion/README.md) and random walk [m/rad/sqrt(s)] (not tuned);
+  /// 0.02, 0.03 and 0.05; host-sim/fusion/README.md) and random walk [m/rad/sqrt(s)] (default
+  /// 1e-4, not tuned: 0.8 mm/rad over a minute, a subject's rhythm barely changes in a session);
   /// false (default): held at zero, the rigid model, and left out of every update.
   T girdle0_sigma_m_per_rad = T(0.01);
   T girdle_rw_m_per_rad_rt_s = T(1e-4);
@@ -1022,7 +1023,9 @@ class ArmFusion {
   /// Joints, units and tags of the current estimate.
   ArmPose<T> pose() const {
     ArmParams<T> a = arm_;
-    a.shoulder_nav_m = fusion_shoulder_centre(state_.x);
+    // Held, the girdle gain stays zero: no elevation to compute on the node's every tick.
+    a.shoulder_nav_m =
+        params_.estimate_girdle ? fusion_shoulder_centre(state_.x) : state_.x.shoulder_nav_m;
     return arm_forward(a, state_.x.q_nav_ua, state_.x.q_nav_fa);
   }
 

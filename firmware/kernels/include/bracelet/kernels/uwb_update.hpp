@@ -68,8 +68,7 @@ inline UwbUpdateStatus joseph_update(VecN<T, N>& x, MatN<T, N>& P, const RowN<T,
   return UwbUpdateStatus::kApplied;
 }
 
-/// The scalar update as the filters run it, on P h^T given (formed over h's non-zeros by the
-/// caller; O(N nnz + N^2 / 2) in all): with the
+/// The scalar update as the filters run it (O(N nnz + N^2 / 2) with the caller's part): with the
 /// optimal gain k = P h^T / s the Joseph form reduces exactly to P+ = P - k (P h^T)^T, because
 /// (I - k h) P h^T = k r, so the Joseph form's last two terms cancel. `ph` = P h^T and `s` =
 /// h P h^T + r are the caller's (computed once for the gate, over h's non-zeros). P+ is evaluated
