@@ -66,6 +66,19 @@ void print_counters(const char* what, const app::ArmNodeCounters& c) {
       c.range_gaps[1], c.uwb_fixes[0], c.uwb_fixes[1], c.filter_faults);
 }
 
+// --best-set NAME=VALUE of `cmd`: applied to `best`, appended to `label` (RmseRow::best_settings).
+// False after printing why.
+bool take_best_set(const char* cmd, const char* name_value, kernels::ArmFusionParams<double>& best,
+                   std::string& label) {
+  std::string error;
+  if (!fusion::apply_best_setting(name_value, "--best-set", best, error)) {
+    std::fprintf(stderr, "%s: %s\n", cmd, error.c_str());
+    return false;
+  }
+  label += (label.empty() ? "" : ",") + std::string(name_value);
+  return true;
+}
+
 // RmseRow::orient_filter: set where the setting changed what ran.
 std::string orient_label(const NodeRunOptions& o) {
   const bool imu = o.method == app::ArmMethod::kImuEuler || o.method == app::ArmMethod::kImuRk4;
@@ -119,12 +132,7 @@ int cmd_run_recording(int argc, char** argv) {
         return 2;
       }
     } else if (a == "--best-set" && i + 1 < argc) {
-      std::string error;
-      if (!fusion::apply_best_setting(argv[++i], "--best-set", opt.best, error)) {
-        std::fprintf(stderr, "run-recording: %s\n", error.c_str());
-        return 2;
-      }
-      best_label += (best_label.empty() ? "" : ",") + std::string(argv[i]);
+      if (!take_best_set("run-recording", argv[++i], opt.best, best_label)) return 2;
     } else if (!a.empty() && a[0] != '-' && dir.empty()) {
       dir = a;
     } else {
@@ -285,12 +293,7 @@ int cmd_run_bundle(int argc, char** argv) {
         return 2;
       }
     } else if (a == "--best-set" && i + 1 < argc) {
-      std::string error;
-      if (!fusion::apply_best_setting(argv[++i], "--best-set", best_params, error)) {
-        std::fprintf(stderr, "run-bundle: %s\n", error.c_str());
-        return 2;
-      }
-      best_label += (best_label.empty() ? "" : ",") + std::string(argv[i]);
+      if (!take_best_set("run-bundle", argv[++i], best_params, best_label)) return 2;
     } else if (!a.empty() && a[0] != '-' && dir.empty()) {
       dir = a;
     } else {

@@ -171,3 +171,39 @@ TEST(BundledTraces, TheImuMethodsRunOrientEskfInMadgwicksPlace) {
   for (std::size_t k = 0; k < c_mad.records.size(); ++k)
     ASSERT_TRUE(hs::testing::same_record(c_mad.records[k], c_best.records[k])) << k;
 }
+
+// --best-set reaches the node: NodeRunOptions::best is the node's ArmFusionParams, and the
+// summary rows carry the settings as given.
+TEST(BundledTraces, BestSettingsReachTheNodeLoopAndTheSummary) {
+  const Bundle& b = bundle(1);
+  auto run = [&](bool girdle) {
+    hs::armnode::NodeRunOptions opt;
+    opt.method = app::ArmMethod::kBest;
+    opt.init_from_reference = true;
+    opt.best.estimate_girdle = girdle;
+    hs::armnode::NodeRunOutput out;
+    std::string error;
+    EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
+        << error;
+    return out;
+  };
+  const auto rigid = run(false), girdle = run(true);
+  ASSERT_EQ(girdle.records.size(), 6301u);
+  ASSERT_EQ(rigid.records.size(), girdle.records.size());
+  EXPECT_EQ(girdle.counters.filter_faults, 0u);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < rigid.records.size(); ++k) {
+    if (!hs::testing::same_record(rigid.records[k], girdle.records[k])) ++differ;
+  }
+  EXPECT_GT(differ, 6000u);  // every tick after the alignment
+  std::vector<hs::armnode::RmseRow> rows;
+  std::string error;
+  ASSERT_TRUE(hs::armnode::rmse_rows(b.meta, girdle, 1, "best", rows, error, "", "girdle=1"))
+      << error;
+  const std::string path = ::testing::TempDir() + "best_settings_summary.json";
+  ASSERT_TRUE(hs::armnode::write_summary_json(path, rows, error)) << error;
+  std::string text;
+  ASSERT_TRUE(hs::read_text_file(path, text, error)) << error;
+  EXPECT_NE(text.find("\"best_settings\": \"girdle=1\""), std::string::npos) << text;
+  EXPECT_EQ(text.find("orient_filter"), std::string::npos);
+}
