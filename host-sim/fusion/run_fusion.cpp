@@ -158,6 +158,7 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     out.filtered.p_fa_m.push_back(pose.unit_fa_m);
   }
   out.counters = f.state().counters;
+  out.final_state = f.state().x;
   if (opt.smooth) {
     std::vector<k::ArmFusionNominal<double>> xs(n);
     if (!k::arm_fusion_rts(records.data(), static_cast<int>(n), xs.data())) {
@@ -166,9 +167,8 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     }
     out.smoothed.t_s = out.filtered.t_s;
     for (std::size_t i = 0; i < n; ++i) {
-      k::ArmParams<double> a = rec.arm;
-      a.shoulder_nav_m = k::fusion_shoulder_centre(xs[i]);
-      const auto pose = k::arm_forward(a, xs[i].q_nav_ua, xs[i].q_nav_fa);
+      const auto pose =
+          k::fusion_pose(rec.arm, xs[i], opt.params.estimate_girdle, opt.params.estimate_mount);
       out.smoothed.p_ua_m.push_back(pose.unit_ua_m);
       out.smoothed.p_fa_m.push_back(pose.unit_fa_m);
     }

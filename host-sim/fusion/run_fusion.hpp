@@ -25,6 +25,7 @@ struct FusionRunOptions {
 struct FusionRunResult {
   sim::ArmEstimate filtered, smoothed;  ///< smoothed empty unless FusionRunOptions::smooth
   kernels::ArmFusionCounters counters;
+  kernels::ArmFusionNominal<double> final_state;  ///< the filter's state after the last sample
 };
 
 /// Runs ArmFusion<double> over the recording (one estimate per IMU sample). Every range enters at

@@ -40,6 +40,8 @@ Nom random_state(std::mt19937& rng) {
   x.k_ua = 0.01 * V3(n(rng), n(rng), n(rng));
   x.k_fa = 0.01 * V3(n(rng), n(rng), n(rng));
   x.girdle_m_per_rad = 0.05 * V3(n(rng), n(rng), n(rng));
+  x.mount_ua = k::fusion_quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
+  x.mount_fa = k::fusion_quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
   return x;
 }
 
@@ -135,6 +137,44 @@ TEST(ArmFusionModels, RangeModelPredictsTheTagRange) {
   ASSERT_TRUE(m.valid);
   EXPECT_NEAR(m.predicted, (pose.tag_fa_m - anchor.p_nav_m).norm() + 0.07, 1e-12);
   EXPECT_DOUBLE_EQ(m.variance, 0.05 * 0.05);
+}
+
+// The mounting convention is the simulator's: q_unit = q_seg (x) q_m. With the filter's q the
+// unit orientation, fusion_pose puts the joints and units where the segment orientations put them,
+// the tags on the units' lever arms, and the range model measures that tag; without mounting and
+// girdle it is arm_forward.
+TEST(ArmFusionModels, PoseAndRangeModelFollowTheMounting) {
+  const k::ArmParams<double> arm;
+  std::mt19937 rng(5);
+  for (int t = 0; t < 5; ++t) {
+    const Q4 q_seg_ua = random_quat(rng), q_seg_fa = random_quat(rng);
+    Nom x = random_state(rng);
+    x.girdle_m_per_rad.setZero();
+    x.q_nav_ua = k::quat_mul<double>(q_seg_ua, x.mount_ua);
+    x.q_nav_fa = k::quat_mul<double>(q_seg_fa, x.mount_fa);
+    k::ArmParams<double> a = arm;
+    a.shoulder_nav_m = x.shoulder_nav_m;
+    const auto seg = k::arm_forward(a, q_seg_ua, q_seg_fa);
+    const auto p = k::fusion_pose(arm, x, false, true);
+    EXPECT_LT((p.elbow_m - seg.elbow_m).norm(), 1e-12);
+    EXPECT_LT((p.wrist_m - seg.wrist_m).norm(), 1e-12);
+    EXPECT_LT((p.unit_ua_m - seg.unit_ua_m).norm(), 1e-12);
+    EXPECT_LT((p.unit_fa_m - seg.unit_fa_m).norm(), 1e-12);
+    const V3 tag_fa = seg.unit_fa_m + k::quat_rotate<double>(x.q_nav_fa, arm.forearm.tag_offset_m);
+    EXPECT_LT((p.tag_fa_m - tag_fa).norm(), 1e-12);
+    k::UwbAnchor<double> anchor;
+    anchor.p_nav_m = V3(0.0, 3.0, 2.5);
+    const auto m = k::fusion_range_model(arm, x, k::Segment::kForearm, 3, anchor, V3(V3::Zero()),
+                                         V3(V3::Zero()), 0.0, 0.05, 0.05, false, true);
+    ASSERT_TRUE(m.valid);
+    EXPECT_NEAR(m.predicted, (tag_fa - anchor.p_nav_m).norm() + x.range_bias_m(4 + 3), 1e-12);
+    // Held mounting: the identity, arm_forward of the unit orientations.
+    const auto held = k::fusion_pose(arm, x, false, false);
+    a.shoulder_nav_m = x.shoulder_nav_m;
+    const auto rigid = k::arm_forward(a, x.q_nav_ua, x.q_nav_fa);
+    EXPECT_LT((held.tag_fa_m - rigid.tag_fa_m).norm(), 1e-12);
+    EXPECT_LT((held.unit_ua_m - rigid.unit_ua_m).norm(), 1e-12);
+  }
 }
 
 TEST(ArmFusionModels, RangeModelInvalidWithTheTagAtTheAnchor) {
@@ -357,11 +397,14 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
   std::normal_distribution<double> n(0, 1);
   const k::ArmParams<double> arm{};
   constexpr int N = k::kArmFusionN;
-  for (const int variant : {0, 1, 2}) {  // scale and girdle, scale only, neither
-    const bool scale = variant < 2, girdle = variant == 0;
+  // scale, girdle and mounting; scale and girdle; scale only; neither; scale and mounting (the
+  // held girdle inside the active block)
+  for (const int variant : {0, 1, 2, 3, 4}) {
+    const bool scale = variant != 3, girdle = variant <= 1, mount = variant == 0 || variant == 4;
     k::ArmFusionParams<double> prm{};
     prm.estimate_gyr_scale = scale;
     prm.estimate_girdle = girdle;
+    prm.estimate_mount = mount;
     k::ArmFusion<double> f(arm, prm);
     f.state().x = random_state(rng);
     f.state().gyr_prev_ua_rad_s = V3(0.3, -1.0, 0.5);
@@ -371,6 +414,7 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
     for (int i = 0; i < N; ++i)
       for (int j = 0; j < N; ++j) A(i, j) = n(rng);
     k::FusionMat<double> P0 = A * A.transpose() * 0.01;
+    P0 = (P0 + P0.transpose()).eval() * 0.5;  // exactly symmetric, as the filter keeps P
     if (!scale) {  // what the filter holds without scale estimation: zero scale rows and columns
       P0.middleRows<6>(I::kGyrScaleUa).setZero();
       P0.middleCols<6>(I::kGyrScaleUa).setZero();
@@ -378,6 +422,10 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
     if (!girdle) {  // held: zero rows and columns, which the propagation leaves out
       P0.middleRows<3>(I::kGirdle).setZero();
       P0.middleCols<3>(I::kGirdle).setZero();
+    }
+    if (!mount) {
+      P0.middleRows<6>(I::kMountUa).setZero();
+      P0.middleCols<6>(I::kMountUa).setZero();
     }
     f.state().P = P0;
     // Q: the diagonal the propagation adds, measured on a zero P.
@@ -399,6 +447,7 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
     const k::FusionMat<double>& Q = fq.state().P;
     EXPECT_EQ((Q - k::FusionMat<double>(Q.diagonal().asDiagonal())).norm(), 0.0);
     EXPECT_GT(Q(I::kAttUa, I::kAttUa), 0.0);
+    EXPECT_EQ(Q(I::kMountUa, I::kMountUa) > 0.0, mount) << variant;  // held: no noise either
   }
 }
 
@@ -463,7 +512,8 @@ TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
 }
 
 TEST(ArmFusionModels, TheSparseUpdateOnTheLeadingBlockEqualsTheFullOne) {
-  // Held trailing states (zero rows and columns, as the filter's girdle block when held):
+  // Held trailing states (zero rows and columns, as the filter's girdle and mounting blocks when
+  // held):
   // n_active leaves them out and gives the full update's result; a non-zero ph there is a fault.
   std::mt19937 rng(17);
   constexpr int N = k::kArmFusionN;

@@ -48,12 +48,34 @@ TEST(BestSettings, EveryNameOfTheListSetsAParameter) {
     ++count;
     begin = end + 2;
   }
-  EXPECT_EQ(count, 33);
+  EXPECT_EQ(count, 35);
   k::ArmFusionParams<float> f;
   ASSERT_EQ(app::set_best_param(f, "range_sigma", 0.08), app::BestSetStatus::kOk);
   EXPECT_EQ(f.range_sigma_m, 0.08f);
   ASSERT_EQ(app::set_best_param(f, "aux_period", 4), app::BestSetStatus::kOk);
   EXPECT_EQ(f.aux_period_ticks, 4);
+}
+
+TEST(BestSettings, EverySwitchOfTheListTurnsItsStateOnAndOff) {
+  const std::string names = app::kBestSettingNames;
+  const std::string key = "switches (0/1): ";
+  const std::size_t at = names.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::string switches = names.substr(at + key.size());
+  std::size_t begin = 0;
+  int count = 0;
+  while (begin < switches.size()) {
+    std::size_t end = switches.find(", ", begin);
+    if (end == std::string::npos) end = switches.size();
+    const std::string name = switches.substr(begin, end - begin);
+    ZeroedParams on, off;
+    EXPECT_EQ(app::set_best_param(*on.p, name.c_str(), 1), app::BestSetStatus::kOk) << name;
+    EXPECT_EQ(app::set_best_param(*off.p, name.c_str(), 0), app::BestSetStatus::kOk) << name;
+    EXPECT_FALSE(on.same(off)) << name;
+    ++count;
+    begin = end + 2;
+  }
+  EXPECT_EQ(count, 9);
 }
 
 TEST(BestSettings, SwitchesTakeZeroOrOneAndBadInputChangesNothing) {
@@ -62,6 +84,9 @@ TEST(BestSettings, SwitchesTakeZeroOrOneAndBadInputChangesNothing) {
   EXPECT_FALSE(p.estimate_girdle);
   ASSERT_EQ(app::set_best_param(p, "girdle", 1), app::BestSetStatus::kOk);
   EXPECT_TRUE(p.estimate_girdle);
+  EXPECT_FALSE(p.estimate_mount);
+  ASSERT_EQ(app::set_best_param(p, "mount", 1), app::BestSetStatus::kOk);
+  EXPECT_TRUE(p.estimate_mount);
   ASSERT_EQ(app::set_best_param(p, "mag", 0), app::BestSetStatus::kOk);
   EXPECT_FALSE(p.use_magnetometer);
   const ZeroedParams before(z);

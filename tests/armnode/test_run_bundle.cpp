@@ -207,3 +207,44 @@ TEST(BundledTraces, BestSettingsReachTheNodeLoopAndTheSummary) {
   EXPECT_NE(text.find("\"best_settings\": \"girdle=1\""), std::string::npos) << text;
   EXPECT_EQ(text.find("orient_filter"), std::string::npos);
 }
+
+// The mounting states in the node (--best-set mount=1): the record's position variances take their
+// columns (J P J^T through C [M^T o]x): finite and positive on every tick, and at the first
+// aligned tick larger than the rigid model's across the long axes (the 3 deg prior on a
+// 0.2-0.5 m lever), not along them (the arm hangs: z).
+TEST(BundledTraces, MountingStatesWidenTheRecordedVariances) {
+  const Bundle& b = bundle(1);
+  auto run = [&](bool mount) {
+    hs::armnode::NodeRunOptions opt;
+    opt.method = app::ArmMethod::kBest;
+    opt.init_from_reference = true;
+    opt.best.estimate_mount = mount;
+    hs::armnode::NodeRunOutput out;
+    std::string error;
+    EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
+        << error;
+    return out;
+  };
+  const auto rigid = run(false), mount = run(true);
+  ASSERT_EQ(mount.records.size(), rigid.records.size());
+  EXPECT_EQ(mount.counters.filter_faults, 0u);
+  std::size_t first = mount.records.size();
+  for (std::size_t k = 0; k < mount.records.size(); ++k) {
+    for (int u = 0; u < 2; ++u) {
+      const auto& r = mount.records[k].unit[u];
+      if (r.flags & app::kUnitAligning) continue;
+      if (first == mount.records.size()) first = k;
+      for (int a = 0; a < 3; ++a) {
+        ASSERT_TRUE(std::isfinite(r.p_var_m2[a])) << k;
+        ASSERT_GT(r.p_var_m2[a], 0.0f) << k;
+      }
+    }
+  }
+  ASSERT_LT(first, mount.records.size());
+  for (int u = 0; u < 2; ++u) {
+    const auto& m = mount.records[first].unit[u];
+    const auto& r = rigid.records[first].unit[u];
+    EXPECT_GT(m.p_var_m2[0], 1.5f * r.p_var_m2[0]) << u;
+    EXPECT_GT(m.p_var_m2[1], 1.5f * r.p_var_m2[1]) << u;
+  }
+}

@@ -421,33 +421,47 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         p[1] = pose.unit_fa_m;
         q[0] = best_.state().x.q_nav_ua;
         q[1] = best_.state().x.q_nav_fa;
-        // Position covariance through the chain: p = s + g e + C_ua o_ua (+ C_ua l_ua + C_fa o_fa);
-        // with q = Exp(dth) q_est, dp = ds + e dg + (g de/dth_ua - [C o]x) dth.
+        // Position covariance through the chain: p = s + g e + C_ua M_ua^T o_ua (+ C_ua M_ua^T l_ua
+        // + C_fa M_fa^T o_fa); with q = Exp(dth) q_est and q_m = q_m_est Exp(dm), dp = ds + e dg
+        // + (g de/dth_ua - [C M^T o]x) dth + C [M^T o]x dm.
+        const auto& xb = best_.state().x;
+        const bool girdle_on = best_.params().estimate_girdle;
+        const bool mount_on = best_.params().estimate_mount;
         const kernels::Mat3<T> c_ua = kernels::quat_to_rotmat(q[0]),
                                c_fa = kernels::quat_to_rotmat(q[1]);
-        const V3 r_ua = c_ua * params_.arm.upper_arm.offset_m;
-        const V3 r_el = c_ua * V3(T(0), T(0), -params_.arm.upper_arm_length_m);
-        const V3 r_fa = c_fa * params_.arm.forearm.offset_m;
-        // The girdle's three columns only when it is estimated (held, its P rows are zero).
-        const bool girdle_on = best_.params().estimate_girdle;
-        const int nj = girdle_on ? 12 : 9;
+        auto seg = [&](const kernels::Quat<T>& q_m, const V3& v) {
+          return mount_on ? kernels::fusion_seg_in_unit(q_m, v) : v;
+        };
+        const V3 o_ua = seg(xb.mount_ua, params_.arm.upper_arm.offset_m);
+        const V3 o_el = seg(xb.mount_ua, V3(T(0), T(0), -params_.arm.upper_arm_length_m));
+        const V3 o_fa = seg(xb.mount_fa, params_.arm.forearm.offset_m);
+        const V3 r_ua = c_ua * o_ua, r_el = c_ua * o_el, r_fa = c_fa * o_fa;
         Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero();
         const T e = girdle_on ? kernels::fusion_humeral_elevation(q[0], de_dth) : T(0);
-        const kernels::Mat3<T> girdle = best_.state().x.girdle_m_per_rad * de_dth;
-        Eigen::Matrix<T, 3, 12> j[2];
-        j[0].setZero();
-        j[1].setZero();
-        j[0].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_ua);
-        j[1].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_el);
-        j[1].template block<3, 3>(0, 3) = -arm_node_detail::skew(r_fa);
-        for (int u = 0; u < 2; ++u) {
-          j[u].template block<3, 3>(0, 6).setIdentity();
-          j[u].template block<3, 3>(0, 9) = kernels::Mat3<T>::Identity() * e;
+        const kernels::Mat3<T> girdle = xb.girdle_m_per_rad * de_dth;
+        // Columns: attitudes, shoulder, then the girdle and the mountings only when estimated
+        // (held, their P rows are zero).
+        Eigen::Matrix<T, 3, 18> j[2];
+        int idx[18];
+        int nj = 0;
+        auto add_block = [&](int state, const kernels::Mat3<T>& j_ua,
+                             const kernels::Mat3<T>& j_fa) {
+          j[0].template block<3, 3>(0, nj) = j_ua;
+          j[1].template block<3, 3>(0, nj) = j_fa;
+          for (int c = 0; c < 3; ++c) idx[nj + c] = state + c;
+          nj += 3;
+        };
+        const kernels::Mat3<T> zero = kernels::Mat3<T>::Zero(), eye = kernels::Mat3<T>::Identity();
+        add_block(Idx::kAttUa, girdle - arm_node_detail::skew(r_ua),
+                  girdle - arm_node_detail::skew(r_el));
+        add_block(Idx::kAttFa, zero, -arm_node_detail::skew(r_fa));
+        add_block(Idx::kShoulder, eye, eye);
+        if (girdle_on) add_block(Idx::kGirdle, eye * e, eye * e);
+        if (mount_on) {
+          add_block(Idx::kMountUa, c_ua * arm_node_detail::skew(o_ua),
+                    c_ua * arm_node_detail::skew(o_el));
+          add_block(Idx::kMountFa, zero, c_fa * arm_node_detail::skew(o_fa));
         }
-        const int idx[12] = {Idx::kAttUa,    Idx::kAttUa + 1,    Idx::kAttUa + 2,
-                             Idx::kAttFa,    Idx::kAttFa + 1,    Idx::kAttFa + 2,
-                             Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2,
-                             Idx::kGirdle,   Idx::kGirdle + 1,   Idx::kGirdle + 2};
         const auto& P = best_.state().P;
         for (int u = 0; u < 2; ++u) {  // the diagonal of J P J^T, the record's variances
           for (int r = 0; r < 3; ++r) {

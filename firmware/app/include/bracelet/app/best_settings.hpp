@@ -23,8 +23,8 @@ inline constexpr const char* kBestSettingNames =
     "range_sigma, range_gate, range_max, acc_sigma, acc_dev_scale, acc_reject, acc_gate, "
     "acc_huber, acc_bias0, acc_bias_rw, mag_sigma, mag_norm_tol, mag_dip_tol, mag_gate, "
     "mag_huber, mag_innov_tau, mag_innov_tol, mag_bias0, mag_bias_rw, elbow_sigma, gyr_scale0, "
-    "gyr_scale_rw, girdle0, girdle_rw, aux_period (integer 1-100); switches (0/1): range_bias, "
-    "acc_bias, mag_bias, gyr_scale, girdle, acc_kin, mag, elbow";
+    "gyr_scale_rw, girdle0, girdle_rw, mount0, mount_rw, aux_period (integer 1-100); switches "
+    "(0/1): range_bias, acc_bias, mag_bias, gyr_scale, girdle, mount, acc_kin, mag, elbow";
 
 /// Sets the parameter `name` (SI units, as the ArmFusionParams member it names) to `value`.
 /// Nothing changes unless kOk.
@@ -66,16 +66,22 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
                                         {"gyr_scale0", &P::gyr_scale0_sigma},
                                         {"gyr_scale_rw", &P::gyr_scale_rw_rt_s},
                                         {"girdle0", &P::girdle0_sigma_m_per_rad},
-                                        {"girdle_rw", &P::girdle_rw_m_per_rad_rt_s}};
+                                        {"girdle_rw", &P::girdle_rw_m_per_rad_rt_s},
+                                        {"mount0", &P::mount0_sigma_rad},
+                                        {"mount_rw", &P::mount_rw_rad_rt_s}};
   struct Switch {
     const char* name;
     bool kernels::ArmFusionParams<T>::*member;
   };
-  static constexpr Switch kSwitches[] = {
-      {"range_bias", &P::estimate_range_bias}, {"acc_bias", &P::estimate_acc_bias},
-      {"mag_bias", &P::estimate_mag_bias},     {"gyr_scale", &P::estimate_gyr_scale},
-      {"girdle", &P::estimate_girdle},         {"acc_kin", &P::acc_compensate_kinematics},
-      {"mag", &P::use_magnetometer},           {"elbow", &P::use_elbow_constraint}};
+  static constexpr Switch kSwitches[] = {{"range_bias", &P::estimate_range_bias},
+                                         {"acc_bias", &P::estimate_acc_bias},
+                                         {"mag_bias", &P::estimate_mag_bias},
+                                         {"gyr_scale", &P::estimate_gyr_scale},
+                                         {"girdle", &P::estimate_girdle},
+                                         {"mount", &P::estimate_mount},
+                                         {"acc_kin", &P::acc_compensate_kinematics},
+                                         {"mag", &P::use_magnetometer},
+                                         {"elbow", &P::use_elbow_constraint}};
   for (const Number& n : kNumbers) {
     if (std::strcmp(name, n.name) == 0) {
       p.*n.member = T(value);

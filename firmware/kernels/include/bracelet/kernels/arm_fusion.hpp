@@ -10,16 +10,21 @@
 //   what it physically depends on: a range to the forearm tag corrects the forearm and upper-arm
 //   orientations (heading included, which is what keeps heading right indoors when the
 //   magnetometer cannot be trusted) and the shoulder.
-// State (nominal): q_nav_ua, q_nav_fa (segment -> nav), gyro biases b_ua, b_fa (body, rad/s),
+// State (nominal): q_nav_ua, q_nav_fa (unit -> nav: the sensors' orientations), gyro biases b_ua,
+// b_fa (body, rad/s),
 //   accelerometer biases ba_ua, ba_fa (body, m/s^2), magnetometer hard-iron residuals bm_ua, bm_fa
 //   (body, uT), shoulder position s (nav, m), and per tag and anchor a range bias c (m; residual
 //   antenna delay: the simulator has 3 cm per tag and anchor, real DW1000 links 0.2-0.3 m before
 //   calibration), per unit the gyro scale-factor errors k (diagonal, w_meas = (1 + k) w + b),
 //   and optionally (estimate_girdle, off by default) a shoulder-girdle gain g (nav, m/rad): the
-//   glenohumeral centre at s + g e, e the humeral elevation.
-//   Error state (44): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
-//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8), dk_ua, dk_fa, dg]; with the girdle held
-//   the propagation and updates run on the first 41 (active_states()), as cheap as before. Why the
+//   glenohumeral centre at s + g e, e the humeral elevation; and optionally (estimate_mount, off
+//   by default) each unit's mounting rotation q_m (q_unit = q_seg (x) q_m): the segment, the joint
+//   it leads to and the hinge are where q (x) q_m^* puts them.
+//   Error state (50): [dth_ua, dth_fa (nav frame, q = Exp(dth) (x) q_est), db_ua,
+//   db_fa, dba_ua, dba_fa, dbm_ua, dbm_fa, ds, dc (8), dk_ua, dk_fa, dg, dm_ua, dm_fa (unit frame,
+//   q_m = q_m_est (x) Exp(dm))]; with the trailing blocks held the propagation and updates run on
+//   the first 41 (girdle and mounting held) or 44 (mounting held) (active_states()), as cheap as
+//   before. Why the
 //   sensor biases: a 20 mg accelerometer bias is a 1.1 deg tilt error and 1 uT of hard iron a 2 deg
 //   heading error, i.e. 1-2 cm at the wrist, the largest errors left once UWB holds the chain; all
 //   are body-fixed, so as the arm turns they become visible to the ranges
@@ -33,7 +38,13 @@
 //   optional: raising the arm lifts the shoulder by cm (scapulohumeral rhythm), which a fixed
 //   shoulder cannot follow (paper-real: 4 cm of vertical error); but where the shoulder does not
 //   move, the estimated g takes up the elevation-correlated tilt errors the gyro scale leaves
-//   and makes the upper arm worse (host-sim/fusion/README.md, "Shoulder girdle").
+//   and makes the upper arm worse (host-sim/fusion/README.md, "Shoulder girdle"). Why the
+//   mounting is optional: a strap by eye sits degrees off the segment (paper-real: 3 deg per
+//   axis, 1-2 cm at the wrist, and a hinge constraint that no longer holds for the units); the
+//   ranges see the segments, the IMU the units, and as the arm turns the constant rotation between
+//   them becomes visible (the long axes learnt to 1.4 / 2.1 deg from 3.2 / 4.6 over a minute,
+//   tests/arm_fusion). Where the units sit true, the six more states only add their estimation
+//   noise (host-sim/fusion/README.md, "Mounting").
 // Propagation (100 Hz): q <- q (x) Exp((w - b) o (1 - k) dt) with the mid-point rate of two gyro
 //   samples; dth' = dth - C(q) (db + diag(w - b) dk) dt (F = I + four 3x3 blocks, applied to P
 //   block-wise on the 6 attitude rows, O(N)); Q: angle random walk (gyro noise plus what the model
@@ -60,9 +71,10 @@
 //     heading it gives drifts away from the one the ranges hold through the chain. Chi-square gate.
 //   - Elbow: a hinge plus pronation/supination. q_ua^* (x) q_fa = Rx(flexion) Rz(pronation), so
 //     the forearm's long axis seen from the upper arm has no x component: the pseudo-measurement
-//     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error).
+//     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error), on
+//     the segment axes (C M^T e) when the mounting is estimated.
 // Update. One shared scalar update for all of the above (~8 per tick): P h^T over h's non-zeros
-//   (3-19 of 44), the gate, then rank1_update: with the optimal gain the Joseph form
+//   (3-25 of 50), the gate, then rank1_update: with the optimal gain the Joseph form
 //   (I - k h) P (I - k h)^T + k r k^T is exactly P - k (P h^T)^T, evaluated on the upper triangle
 //   and mirrored, the new diagonal checked (finite, non-negative) before anything is written, so
 //   a fault changes nothing. O(N nnz + N^2/2) with no N x N temporaries (the earlier evaluation
@@ -107,7 +119,7 @@
 
 namespace bracelet::kernels {
 
-/// Error-state layout (indices into the 44-vector).
+/// Error-state layout (indices into the 50-vector).
 struct ArmFusionIdx {
   static constexpr int kAttUa = 0;       ///< dth_ua, nav frame [rad]
   static constexpr int kAttFa = 3;       ///< dth_fa, nav frame [rad]
@@ -125,7 +137,11 @@ struct ArmFusionIdx {
   static constexpr int kGyrScaleFa = kGyrScaleUa + 3;                ///< dk_fa [-]
   /// dg, shoulder-girdle displacement per radian of humeral elevation, nav frame [m/rad]
   static constexpr int kGirdle = kGyrScaleFa + 3;
-  static constexpr int kN = kGirdle + 3;
+  /// dm_ua, dm_fa: sensor-to-segment mounting error, unit frame (q_unit = q_seg (x) q_m,
+  /// q_m = q_m_est (x) Exp(dm)) [rad]
+  static constexpr int kMountUa = kGirdle + 3;
+  static constexpr int kMountFa = kMountUa + 3;
+  static constexpr int kN = kMountFa + 3;
   static constexpr int att(Segment s) { return s == Segment::kUpperArm ? kAttUa : kAttFa; }
   static constexpr int bias(Segment s) { return s == Segment::kUpperArm ? kBiasUa : kBiasFa; }
   static constexpr int acc_bias(Segment s) {
@@ -137,6 +153,7 @@ struct ArmFusionIdx {
   static constexpr int gyr_scale(Segment s) {
     return s == Segment::kUpperArm ? kGyrScaleUa : kGyrScaleFa;
   }
+  static constexpr int mount(Segment s) { return s == Segment::kUpperArm ? kMountUa : kMountFa; }
 };
 inline constexpr int kArmFusionN = ArmFusionIdx::kN;
 
@@ -207,6 +224,15 @@ struct ArmFusionParams {
   T girdle0_sigma_m_per_rad = T(0.01);
   T girdle_rw_m_per_rad_rt_s = T(1e-4);
   bool estimate_girdle = false;
+  /// Mounting error: a unit strapped to the arm sits a few degrees off its segment's axes, so the
+  /// segment (and with it the elbow, the other unit and the hinge) is where the unit's orientation
+  /// rotated back by q_m puts it. Estimated from the ranges as the arm turns (a constant rotation
+  /// of the lever arms, unlike the nav-fixed shoulder and range biases). Initial sigma per axis
+  /// [rad] (default 0.05, about 3 deg: a strap by eye) and random walk [rad/sqrt(s)] (default 1e-4:
+  /// 0.05 deg over a minute, a strap that does not slip); false: held at identity.
+  T mount0_sigma_rad = T(0.05);
+  T mount_rw_rad_rt_s = T(1e-4);
+  bool estimate_mount = false;
   // ---- UWB ranges
   T range_sigma_m = T(0.06);           ///< range noise [m] (DW1000 5-10 cm)
   T range_gate_chi2 = T(9);            ///< chi-square gate, 1 dof (3 sigma)
@@ -272,6 +298,9 @@ struct ArmFusionNominal {
   /// Shoulder-girdle gain g [m/rad]: the glenohumeral centre is at shoulder_nav_m + g e, e the
   /// humeral elevation (fusion_humeral_elevation).
   Vec3<T> girdle_m_per_rad = Vec3<T>::Zero();
+  /// Mounting rotations: q_unit = q_seg (x) q_m (the unit's frame seen from its segment's).
+  Quat<T> mount_ua = quat_identity<T>();
+  Quat<T> mount_fa = quat_identity<T>();
 
   const Quat<T>& q(Segment s) const { return s == Segment::kUpperArm ? q_nav_ua : q_nav_fa; }
   Quat<T>& q(Segment s) { return s == Segment::kUpperArm ? q_nav_ua : q_nav_fa; }
@@ -405,6 +434,10 @@ inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const Fu
   o.k_ua += dx.template segment<3>(I::kGyrScaleUa);
   o.k_fa += dx.template segment<3>(I::kGyrScaleFa);
   o.girdle_m_per_rad += dx.template segment<3>(I::kGirdle);
+  o.mount_ua = quat_normalized(
+      quat_mul(x.mount_ua, fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kMountUa)))));
+  o.mount_fa = quat_normalized(
+      quat_mul(x.mount_fa, fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kMountFa)))));
   return o;
 }
 
@@ -435,6 +468,9 @@ inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusio
   dx.template segment<3>(I::kGyrScaleUa) = a.k_ua - b.k_ua;
   dx.template segment<3>(I::kGyrScaleFa) = a.k_fa - b.k_fa;
   dx.template segment<3>(I::kGirdle) = a.girdle_m_per_rad - b.girdle_m_per_rad;
+  // Mounting errors on the right (q_m = q_m_b (x) Exp(dm)): log(q_m_b^* (x) q_m_a).
+  dx.template segment<3>(I::kMountUa) = att(quat_conj(b.mount_ua), quat_conj(a.mount_ua));
+  dx.template segment<3>(I::kMountFa) = att(quat_conj(b.mount_fa), quat_conj(a.mount_fa));
   return dx;
 }
 
@@ -467,21 +503,28 @@ inline Vec3<T> fusion_shoulder_centre(const ArmFusionNominal<T>& x) {
                  x.girdle_m_per_rad * fusion_humeral_elevation(x.q_nav_ua, unused));
 }
 
+/// A segment-frame vector in the unit's frame: C(q_m)^T v (q_unit = q_seg (x) q_m).
+template <typename T>
+inline Vec3<T> fusion_seg_in_unit(const Quat<T>& q_m, const Vec3<T>& v_seg) {
+  return quat_rotate(quat_conj(q_m), v_seg);
+}
+
 /// Range from `tag` to `anchor` (index 0..3) a time `age_s` before the state's time, the segment
 /// orientations rotated back by the bias-corrected body rates w = gyr - b over age_s.
 /// r = |tag - a| + c[tag][anchor]; tag = s + g e + C_ua' v_ua (upper arm) or
-/// s + g e + C_ua' [0 0 -L_ua] + C_fa' v_fa (forearm), C' = C(q (x) Exp(-w age)), v = unit
-/// offset + tag lever arm, g e the girdle term at the state's elevation (not back-rotated: it
-/// moves by mm per tick). H: -[C' v]x + g de/dth on dth_ua, -[C' v]x on dth_fa, I on ds, e I on
-/// dg, 1 on dc, and through the back-rotation on db (d/db (Exp((b - w_raw) age) v) =
-/// -age [R' v]x, first order in the back-rotation angle).
+/// s + g e + C_ua' M_ua^T [0 0 -L_ua] + C_fa' v_fa (forearm), C' = C(q (x) Exp(-w age)) the
+/// unit orientation, v = M^T (unit offset) + tag lever arm (the offset is along the segment, the
+/// tag is on the unit; M = C(q_m), the mounting), g e the girdle term at the state's elevation
+/// (not back-rotated: it moves by mm per tick). H: -[C' v]x + g de/dth on dth_ua, -[C' v]x on
+/// dth_fa, I on ds, e I on dg, 1 on dc, C' [M^T o]x on dm (M^T o the segment part of v: C_m^T
+/// with q_m (x) Exp(dm) is Exp(-dm) M^T), and through the back-rotation on db
+/// (d/db (Exp((b - w_raw) age) v) = -age [R' v]x, first order in the back-rotation angle).
+/// with_girdle / with_mount false: those terms and their columns are skipped (held states).
 template <typename T>
-inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
-                                               const ArmFusionNominal<T>& x, Segment tag,
-                                               int anchor_index, const UwbAnchor<T>& anchor,
-                                               const Vec3<T>& gyr_ua_rad_s,
-                                               const Vec3<T>& gyr_fa_rad_s, T age_s, T sigma_m,
-                                               T min_distance_m, bool with_girdle = true) {
+inline FusionScalarModel<T> fusion_range_model(
+    const ArmParams<T>& arm, const ArmFusionNominal<T>& x, Segment tag, int anchor_index,
+    const UwbAnchor<T>& anchor, const Vec3<T>& gyr_ua_rad_s, const Vec3<T>& gyr_fa_rad_s, T age_s,
+    T sigma_m, T min_distance_m, bool with_girdle = true, bool with_mount = true) {
   using I = ArmFusionIdx;
   FusionScalarModel<T> m;
   const Vec3<T> w_ua = gyr_ua_rad_s - x.b_ua_rad_s, w_fa = gyr_fa_rad_s - x.b_fa_rad_s;
@@ -494,13 +537,20 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
   const T elevation = with_girdle ? fusion_humeral_elevation(x.q_nav_ua, de_dth) : T(0);
   Vec3<T> p = x.shoulder_nav_m;
   if (with_girdle) p += x.girdle_m_per_rad * elevation;
-  // Lever vectors in the (back-rotated) segment frames.
+  // Lever vectors in the (back-rotated) unit frames; o_*: their segment-fixed parts.
+  Vec3<T> o_ua = tag == Segment::kUpperArm ? arm.upper_arm.offset_m
+                                           : Vec3<T>(T(0), T(0), -arm.upper_arm_length_m);
+  Vec3<T> o_fa = arm.forearm.offset_m;
+  if (with_mount) {
+    o_ua = fusion_seg_in_unit(x.mount_ua, o_ua);
+    o_fa = fusion_seg_in_unit(x.mount_fa, o_fa);
+  }
   Vec3<T> v_ua, v_fa = Vec3<T>::Zero();
   if (tag == Segment::kUpperArm) {
-    v_ua = arm.upper_arm.offset_m + arm.upper_arm.tag_offset_m;
+    v_ua = o_ua + arm.upper_arm.tag_offset_m;
   } else {
-    v_ua = Vec3<T>(T(0), T(0), -arm.upper_arm_length_m);
-    v_fa = arm.forearm.offset_m + arm.forearm.tag_offset_m;
+    v_ua = o_ua;
+    v_fa = o_fa + arm.forearm.tag_offset_m;
   }
   const Vec3<T> rv_ua = R_ua * v_ua, rv_fa = R_fa * v_fa;
   const Vec3<T> n_ua = C_ua * rv_ua, n_fa = C_fa * rv_fa;  // nav-frame lever vectors
@@ -516,15 +566,37 @@ inline FusionScalarModel<T> fusion_range_model(const ArmParams<T>& arm,
   m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua));
   if (with_girdle) m.H.template segment<3>(I::kAttUa) += (u * x.girdle_m_per_rad) * de_dth;
   m.H.template segment<3>(I::kBiasUa) = -(u * C_ua * skew(rv_ua)) * age_s;
+  if (with_mount) m.H.template segment<3>(I::kMountUa) = u * C_ua * R_ua * skew(o_ua);
   if (tag == Segment::kForearm) {
     m.H.template segment<3>(I::kAttFa) = -(u * skew(n_fa));
     m.H.template segment<3>(I::kBiasFa) = -(u * C_fa * skew(rv_fa)) * age_s;
+    if (with_mount) m.H.template segment<3>(I::kMountFa) = u * C_fa * R_fa * skew(o_fa);
   }
   m.H.template segment<3>(I::kShoulder) = u;
   if (with_girdle) m.H.template segment<3>(I::kGirdle) = u * elevation;
   m.H(I::kRangeBias + static_cast<int>(tag) * I::kAnchors + anchor_index) = T(1);
   m.valid = true;
   return m;
+}
+
+/// Joints, units and tags of a nominal state, by the range model's geometry (girdle term and
+/// mounting included when estimated; with both held this is arm_forward of the two orientations).
+template <typename T>
+inline ArmPose<T> fusion_pose(const ArmParams<T>& arm, const ArmFusionNominal<T>& x,
+                              bool with_girdle, bool with_mount) {
+  ArmPose<T> p;
+  p.shoulder_m = with_girdle ? fusion_shoulder_centre(x) : x.shoulder_nav_m;
+  auto seg = [&](const Quat<T>& q_m, const Vec3<T>& v) {
+    return with_mount ? fusion_seg_in_unit(q_m, v) : v;
+  };
+  const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
+  p.elbow_m = p.shoulder_m + C_ua * seg(x.mount_ua, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m));
+  p.wrist_m = p.elbow_m + C_fa * seg(x.mount_fa, Vec3<T>(T(0), T(0), -arm.forearm_length_m));
+  p.unit_ua_m = p.shoulder_m + C_ua * seg(x.mount_ua, arm.upper_arm.offset_m);
+  p.unit_fa_m = p.elbow_m + C_fa * seg(x.mount_fa, arm.forearm.offset_m);
+  p.tag_ua_m = p.unit_ua_m + C_ua * arm.upper_arm.tag_offset_m;
+  p.tag_fa_m = p.unit_fa_m + C_fa * arm.forearm.tag_offset_m;
+  return p;
 }
 
 /// Tilt: w = C(q) (f - b_a), v = w - a_lin, u = v / |v| (gravity's direction, up); the model
@@ -588,18 +660,31 @@ inline FusionScalarModel<T> fusion_heading_model(const ArmFusionNominal<T>& x, S
   return fusion_heading_model_nav(seg, Vec3<T>(C * Vec3<T>(mag_uT - x.bm(seg))), C, variance);
 }
 
-/// Elbow hinge + pronation: h = (C_ua e_x) . (C_fa e_z), 0 for q_ua^* q_fa = Rx(a) Rz(b).
-/// H = -(b x a) on dth_ua, (b x a) on dth_fa with a = C_ua e_x, b = C_fa e_z.
+/// Elbow hinge + pronation: h = (C_ua M_ua^T e_x) . (C_fa M_fa^T e_z), 0 for segment
+/// orientations with q_seg_ua^* q_seg_fa = Rx(a) Rz(b) (q_seg = q_unit (x) q_m^*).
+/// H = -(b x a) on dth_ua, (b x a) on dth_fa with a, b the two segment axes in the nav frame;
+/// b^T C_ua [M_ua^T e_x]x on dm_ua, a^T C_fa [M_fa^T e_z]x on dm_fa (with_mount).
 template <typename T>
-inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, T variance) {
+inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, T variance,
+                                               bool with_mount = true) {
   using I = ArmFusionIdx;
   FusionScalarModel<T> m;
-  const Vec3<T> a = quat_rotate(x.q_nav_ua, Vec3<T>(T(1), T(0), T(0)));
-  const Vec3<T> b = quat_rotate(x.q_nav_fa, Vec3<T>(T(0), T(0), T(1)));
+  Vec3<T> ex(T(1), T(0), T(0)), ez(T(0), T(0), T(1));
+  if (with_mount) {
+    ex = fusion_seg_in_unit(x.mount_ua, ex);
+    ez = fusion_seg_in_unit(x.mount_fa, ez);
+  }
+  const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
+  const Vec3<T> a = C_ua * ex;
+  const Vec3<T> b = C_fa * ez;
   const Vec3<T> bxa = b.cross(a);
   m.predicted = a.dot(b);
   m.H.template segment<3>(I::kAttUa) = -bxa.transpose();
   m.H.template segment<3>(I::kAttFa) = bxa.transpose();
+  if (with_mount) {
+    m.H.template segment<3>(I::kMountUa) = b.transpose() * C_ua * skew(ex);
+    m.H.template segment<3>(I::kMountFa) = a.transpose() * C_fa * skew(ez);
+  }
   m.variance = variance;
   m.valid = all_finite(a) && all_finite(b);
   return m;
@@ -665,7 +750,7 @@ class ArmFusion {
   /// first magnetometer sample.
   void reset(const Quat<T>& q_nav_ua, const Quat<T>& q_nav_fa, const Vec3<T>& b_ua_rad_s,
              const Vec3<T>& b_fa_rad_s, const Vec3<T>& mag_ref_uT = Vec3<T>::Zero()) {
-    // Rebuilt in place: `state_ = State{}` made a State temporary (P is 44 x 44: 7.7 KB in float)
+    // Rebuilt in place: `state_ = State{}` made a State temporary (P is 50 x 50: 10 KB in float)
     // on the stack, the deepest frame of the MCU image. State holds no resources (fixed-size Eigen
     // and scalars), so ending its lifetime without a destructor call is well defined.
     static_assert(std::is_trivially_destructible_v<State>, "ArmFusionState must hold no resources");
@@ -704,7 +789,10 @@ class ArmFusion {
     const T g2 = params_.estimate_girdle
                      ? params_.girdle0_sigma_m_per_rad * params_.girdle0_sigma_m_per_rad
                      : T(0);
-    for (int i = Idx::kGirdle; i < kArmFusionN; ++i) d(i) = g2;
+    for (int i = Idx::kGirdle; i < Idx::kMountUa; ++i) d(i) = g2;
+    const T m2 =
+        params_.estimate_mount ? params_.mount0_sigma_rad * params_.mount0_sigma_rad : T(0);
+    for (int i = Idx::kMountUa; i < kArmFusionN; ++i) d(i) = m2;
     state_.P = d.asDiagonal();
     if (all_finite(mag_ref_uT) && norm(mag_ref_uT) > T(0)) set_mag_reference(q_nav_ua, mag_ref_uT);
   }
@@ -770,8 +858,8 @@ class ArmFusion {
     // stay zero when the scale is not estimated (zero prior, zero noise), so K is skipped then.
     FusionMat<T>& P = state_.P;
     const bool scale = params_.estimate_gyr_scale;
-    // Only the active columns (active_states(): the held girdle block's rows and columns of P are
-    // zero and stay zero).
+    // Only the active columns (active_states(): the held trailing blocks' rows and columns of P
+    // are zero and stay zero).
     const int n = active_states();
     Eigen::Matrix<T, 6, kArmFusionN> A;
     for (int c = 0; c < n; ++c) {
@@ -830,7 +918,10 @@ class ArmFusion {
     const T qg = params_.estimate_girdle
                      ? params_.girdle_rw_m_per_rad_rt_s * params_.girdle_rw_m_per_rad_rt_s * dt
                      : T(0);
-    for (int i = Idx::kGirdle; i < kArmFusionN; ++i) P(i, i) += qg;
+    for (int i = Idx::kGirdle; i < Idx::kMountUa; ++i) P(i, i) += qg;
+    const T qm =
+        params_.estimate_mount ? params_.mount_rw_rad_rt_s * params_.mount_rw_rad_rt_s * dt : T(0);
+    for (int i = Idx::kMountUa; i < kArmFusionN; ++i) P(i, i) += qm;
     if (transition != nullptr) {
       transition->F_att_bias_ua = G_ua;
       transition->F_att_bias_fa = G_fa;
@@ -840,16 +931,22 @@ class ArmFusion {
   }
 
   /// The chain's prediction of a unit's linear acceleration (nav frame), from the latest rates and
-  /// angular accelerations, the shoulder taken as fixed.
+  /// angular accelerations, the shoulder taken as fixed (the levers through the mounting when it is
+  /// estimated).
   Vec3<T> predicted_linear_acc(Segment seg) const {
     const State& s = state_;
-    const Vec3<T> r_ua = quat_rotate(s.x.q_nav_ua, arm_.upper_arm.offset_m);
+    const bool mnt = params_.estimate_mount;
+    auto lever = [&](const Quat<T>& q, const Quat<T>& q_m, const Vec3<T>& v) {
+      return quat_rotate(q, mnt ? fusion_seg_in_unit(q_m, v) : v);
+    };
+    const Vec3<T> r_ua = lever(s.x.q_nav_ua, s.x.mount_ua, arm_.upper_arm.offset_m);
     auto point_acc = [](const Vec3<T>& w, const Vec3<T>& dw, const Vec3<T>& r) {
       return Vec3<T>(dw.cross(r) + w.cross(Vec3<T>(w.cross(r))));
     };
     if (seg == Segment::kUpperArm) return point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_ua);
-    const Vec3<T> r_e = quat_rotate(s.x.q_nav_ua, Vec3<T>(T(0), T(0), -arm_.upper_arm_length_m));
-    const Vec3<T> r_fa = quat_rotate(s.x.q_nav_fa, arm_.forearm.offset_m);
+    const Vec3<T> r_e =
+        lever(s.x.q_nav_ua, s.x.mount_ua, Vec3<T>(T(0), T(0), -arm_.upper_arm_length_m));
+    const Vec3<T> r_fa = lever(s.x.q_nav_fa, s.x.mount_fa, arm_.forearm.offset_m);
     return Vec3<T>(point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_e) +
                    point_acc(s.w_nav_fa_rad_s, s.dw_nav_fa_rad_s2, r_fa));
   }
@@ -979,7 +1076,7 @@ class ArmFusion {
     if (!params_.use_elbow_constraint || !window_ends()) return false;
     T var = params_.elbow_sigma_rad * params_.elbow_sigma_rad;
     if (params_.aux_period_ticks > 1) var = var / T(params_.aux_period_ticks);
-    const FusionScalarModel<T> m = fusion_elbow_model(state_.x, var);
+    const FusionScalarModel<T> m = fusion_elbow_model(state_.x, var, params_.estimate_mount);
     if (!m.valid) return false;
     // Never gated (a constraint, not a sensor): gate and Huber threshold beyond any innovation.
     if (!apply(m, T(0) - m.predicted, T(1000), T(1000), T(1000), nullptr)) return false;
@@ -997,7 +1094,7 @@ class ArmFusion {
       const FusionScalarModel<T> m = fusion_range_model(
           arm_, state_.x, tag, anchor_index, anchors_[anchor_index], state_.gyr_prev_ua_rad_s,
           state_.gyr_prev_fa_rad_s, age_s, params_.range_sigma_m, params_.min_distance_m,
-          params_.estimate_girdle);
+          params_.estimate_girdle, params_.estimate_mount);
       if (m.valid) {
         ok = apply(m, range_m - m.predicted, params_.range_gate_chi2,
                    params_.range_max_innovation_m, params_.range_huber_k, &d);
@@ -1021,18 +1118,20 @@ class ArmFusion {
   }
 
   /// Joints, units and tags of the current estimate.
+  /// Held, the girdle and mounting terms are skipped (no elevation to compute on every tick).
   ArmPose<T> pose() const {
-    ArmParams<T> a = arm_;
-    // Held, the girdle gain stays zero: no elevation to compute on the node's every tick.
-    a.shoulder_nav_m =
-        params_.estimate_girdle ? fusion_shoulder_centre(state_.x) : state_.x.shoulder_nav_m;
-    return arm_forward(a, state_.x.q_nav_ua, state_.x.q_nav_fa);
+    return fusion_pose(arm_, state_.x, params_.estimate_girdle, params_.estimate_mount);
   }
 
  private:
-  /// The leading states the propagation and the updates touch: all, or without the girdle block
-  /// when it is held (its rows and columns of P are zero then).
-  int active_states() const { return params_.estimate_girdle ? kArmFusionN : Idx::kGirdle; }
+  /// The leading states the propagation and the updates touch: all, or without the trailing
+  /// blocks that are held (mounting; then girdle): their rows and columns of P are zero then.
+  /// With the mounting estimated and the girdle held, the girdle block is inside and stays zero
+  /// (zero prior, zero noise, zero H, its dx masked).
+  int active_states() const {
+    if (params_.estimate_mount) return kArmFusionN;
+    return params_.estimate_girdle ? Idx::kMountUa : Idx::kGirdle;
+  }
 
   /// True on the last tick of a window of the accelerometer / magnetometer / elbow updates.
   bool window_ends() const { return params_.aux_period_ticks <= 1 || state_.aux_left == 0; }
@@ -1045,13 +1144,14 @@ class ArmFusion {
   }
 
   /// Gate (uwb_update.hpp's gate_and_weight), update (rank1_update), inject. P h^T and
-  /// h P h^T are formed once, over h's non-zeros (3 to 19 of the 44; the girdle columns only when
-  /// estimated).
+  /// h P h^T are formed once, over h's non-zeros (3 to 25 of the 50; the girdle and mounting
+  /// columns only when estimated).
   bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
              UwbUpdateDiag<T>* diag) {
     const FusionMat<T>& P = state_.P;
     FusionVec<T> ph = FusionVec<T>::Zero();
-    // The girdle states are the last block: held, they are left out of the update entirely.
+    // The girdle and mounting states are the last blocks: held, they are left out of the update
+    // entirely (active_states()).
     const int n_active = active_states();
     int nz[kArmFusionN];
     int nnz = 0;
@@ -1101,6 +1201,7 @@ class ArmFusion {
     }
     if (!params_.estimate_gyr_scale) dx.template segment<6>(Idx::kGyrScaleUa).setZero();
     if (!params_.estimate_girdle) dx.template segment<3>(Idx::kGirdle).setZero();
+    if (!params_.estimate_mount) dx.template segment<6>(Idx::kMountUa).setZero();
     if (!params_.estimate_acc_bias) dx.template segment<6>(Idx::kAccBiasUa).setZero();
     if (!params_.estimate_mag_bias) dx.template segment<6>(Idx::kMagBiasUa).setZero();
     state_.x = fusion_boxplus(state_.x, dx);  // injection; the reset Jacobian I - [dth/2]x ~ I
