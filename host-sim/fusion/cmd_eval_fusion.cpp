@@ -65,7 +65,9 @@ bool set_sim(sim::SimProfile& p, const std::string& kv, std::string& error) {
                         {"range_drop", &p.uwb.drop_probability},
                         {"mounting_deg", &p.options.mounting_error_sigma_deg},
                         {"shoulder_sway", &p.options.shoulder_sway_m},
-                        {"shoulder_girdle", &p.options.shoulder_girdle_m_per_rad}};
+                        {"shoulder_girdle", &p.options.shoulder_girdle_m_per_rad},
+                        {"soft_tissue", &p.options.soft_tissue_m},
+                        {"soft_tissue_deg", &p.options.soft_tissue_deg}};
   for (const Knob& k : knobs) {
     if (name == k.name) {
       *k.value = v;

@@ -3,6 +3,10 @@
 // the outlier-free run (issue 8).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 #include "fusion/run_fusion.hpp"
 #include "sim/eval_arm.hpp"
 #include "sim/simulator.hpp"
@@ -77,6 +81,71 @@ TEST(ArmFusionEval, GirdleStatesFollowTheRisingShoulder) {
   EXPECT_LT(girdle.ua_cm[2], 0.6 * rigid.ua_cm[2]);
   EXPECT_LT(mean3(girdle.fa_cm), mean3(rigid.fa_cm));
   EXPECT_LT(mean3(girdle.ua_cm), mean3(rigid.ua_cm));
+}
+
+// paper-real straps each unit on 3 deg (per axis) off its segment. The mounting states (off by
+// default) learn that rotation from the ranges as the arm turns. Over the 9 held-out trials of
+// seeds 11-13 with the settings for a human subject (host-sim/fusion/README.md, "Mounting"): the
+// misalignment of each unit's long axis at the end of the trial (the part of the mounting the
+// positions depend on), and the horizontal errors against the same settings without mounting
+// states. The true mounting is the unit orientation of the same trial simulated without mounting
+// error, seen from the one with (at t = 0, before the soft-tissue motion starts: q_unit = q_seg (x)
+// q_m).
+TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
+  namespace k = bracelet::kernels;
+  auto axis_deg = [](const k::Quat<double>& a, const k::Quat<double>& b) {
+    const Eigen::Vector3d ua =
+        k::quat_rotate<double>(k::quat_conj<double>(a), Eigen::Vector3d::UnitZ());
+    const Eigen::Vector3d ub =
+        k::quat_rotate<double>(k::quat_conj<double>(b), Eigen::Vector3d::UnitZ());
+    return std::acos(std::min(1.0, ua.dot(ub))) * 180.0 / M_PI;
+  };
+  double before[2] = {0, 0}, after[2] = {0, 0}, xy_rigid = 0, xy_mount = 0;
+  int n = 0;
+  for (int seed : {11, 12, 13}) {
+    for (int motion = 1; motion <= 3; ++motion) {
+      sim::SimProfile p;
+      ASSERT_TRUE(sim::profile_by_name("paper-real", p));
+      const Recording rec = sim::simulate(p, motion, seed);
+      sim::SimProfile p0 = p;
+      p0.options.mounting_error_sigma_deg = 0.0;
+      const Recording rec0 = sim::simulate(p0, motion, seed);
+      const k::Quat<double> m_true[2] = {
+          k::quat_mul<double>(k::quat_conj<double>(rec0.reference[0].q_nav_ua),
+                              rec.reference[0].q_nav_ua),
+          k::quat_mul<double>(k::quat_conj<double>(rec0.reference[0].q_nav_fa),
+                              rec.reference[0].q_nav_fa)};
+      fusion::FusionRunOptions opt;
+      opt.init_from_reference = true;
+      opt.params.estimate_girdle = true;
+      opt.params.acc_sigma = 0.4;
+      opt.params.elbow_sigma_rad = 0.05;
+      const sim::ArmRmse rigid = run_best(rec, opt);
+      opt.params.estimate_mount = true;
+      fusion::FusionRunResult fr;
+      std::string error;
+      ASSERT_TRUE(fusion::run_fusion(rec, opt, fr, error)) << error;
+      EXPECT_EQ(fr.counters.numerical_faults, 0u);
+      const sim::ArmRmse mount = rmse_of(rec, fr.filtered);
+      const k::Quat<double> m_est[2] = {fr.final_state.mount_ua, fr.final_state.mount_fa};
+      for (int u = 0; u < 2; ++u) {
+        before[u] += axis_deg(m_true[u], k::quat_identity<double>());
+        after[u] += axis_deg(m_true[u], m_est[u]);
+      }
+      xy_rigid += rigid.fa_cm[0] + rigid.fa_cm[1] + rigid.ua_cm[0] + rigid.ua_cm[1];
+      xy_mount += mount.fa_cm[0] + mount.fa_cm[1] + mount.ua_cm[0] + mount.ua_cm[1];
+      ++n;
+    }
+  }
+  for (int u = 0; u < 2; ++u) {
+    std::printf("unit %d: long-axis misalignment %.2f deg, left %.2f deg (mean of %d)\n", u,
+                before[u] / n, after[u] / n, n);
+    EXPECT_GT(before[u] / n, 2.0) << u;  // a misalignment worth learning
+    EXPECT_LT(after[u], 0.6 * before[u]) << u;
+  }
+  std::printf("x + y of both units, mean: %.2f cm without, %.2f cm with the mounting states\n",
+              xy_rigid / n, xy_mount / n);
+  EXPECT_LT(xy_mount, 0.95 * xy_rigid);
 }
 
 TEST(ArmFusionEval, MagneticRampNeedsAReferenceAndNlosCountsItsOutliers) {
