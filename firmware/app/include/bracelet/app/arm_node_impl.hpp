@@ -84,6 +84,24 @@ k::Mat3<T> skew(const k::Vec3<T>& v) {
   return m;
 }
 
+/// The diagonal of J P J^T over the first nj columns of J (3 x NJ), J's column c the state
+/// idx[c]: a unit's position variances through the chain.
+template <typename T, int NJ, typename Cov>
+k::Vec3<T> chain_variance(const Cov& P, const Eigen::Matrix<T, 3, NJ>& j, const int (&idx)[NJ],
+                          int nj) {
+  k::Vec3<T> var;
+  for (int r = 0; r < 3; ++r) {
+    T acc = T(0);
+    for (int a = 0; a < nj; ++a) {
+      T row = T(0);
+      for (int c = 0; c < nj; ++c) row += P(idx[a], idx[c]) * j(r, c);
+      acc += j(r, a) * row;
+    }
+    var(r) = acc;
+  }
+  return var;
+}
+
 }  // namespace arm_node_detail
 
 template <typename T>
@@ -429,50 +447,55 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         const bool mount_on = best_.params().estimate_mount;
         const kernels::Mat3<T> c_ua = kernels::quat_to_rotmat(q[0]),
                                c_fa = kernels::quat_to_rotmat(q[1]);
-        auto seg = [&](const kernels::Quat<T>& q_m, const V3& v) {
-          return mount_on ? kernels::fusion_seg_in_unit(q_m, v) : v;
-        };
-        const V3 o_ua = seg(xb.mount_ua, params_.arm.upper_arm.offset_m);
-        const V3 o_el = seg(xb.mount_ua, V3(T(0), T(0), -params_.arm.upper_arm_length_m));
-        const V3 o_fa = seg(xb.mount_fa, params_.arm.forearm.offset_m);
-        const V3 r_ua = c_ua * o_ua, r_el = c_ua * o_el, r_fa = c_fa * o_fa;
+        V3 o_ua = params_.arm.upper_arm.offset_m;
+        V3 o_el(T(0), T(0), -params_.arm.upper_arm_length_m);
+        V3 o_fa = params_.arm.forearm.offset_m;
+        if (mount_on) {
+          o_ua = kernels::fusion_seg_in_unit(xb.mount_ua, o_ua);
+          o_el = kernels::fusion_seg_in_unit(xb.mount_ua, o_el);
+          o_fa = kernels::fusion_seg_in_unit(xb.mount_fa, o_fa);
+        }
+        const V3 r_ua = c_ua * o_ua;
+        const V3 r_el = c_ua * o_el;
+        const V3 r_fa = c_fa * o_fa;
+        // Columns: attitudes, shoulder, then the girdle and the mountings only when estimated
+        // (held, their P rows are zero; with the mounting estimated and the girdle held, the
+        // girdle's zero columns are carried along). The rigid case keeps its 3 x 12 J: a 3 x 18
+        // for every case cost the Cortex-M4F 3 400 instructions a tick.
         Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero();
         const T e = girdle_on ? kernels::fusion_humeral_elevation(q[0], de_dth) : T(0);
         const kernels::Mat3<T> girdle = xb.girdle_m_per_rad * de_dth;
-        // Columns: attitudes, shoulder, then the girdle and the mountings only when estimated
-        // (held, their P rows are zero).
-        Eigen::Matrix<T, 3, 18> j[2];
-        int idx[18];
-        int nj = 0;
-        auto add_block = [&](int state, const kernels::Mat3<T>& j_ua,
-                             const kernels::Mat3<T>& j_fa) {
-          j[0].template block<3, 3>(0, nj) = j_ua;
-          j[1].template block<3, 3>(0, nj) = j_fa;
-          for (int c = 0; c < 3; ++c) idx[nj + c] = state + c;
-          nj += 3;
-        };
-        const kernels::Mat3<T> zero = kernels::Mat3<T>::Zero(), eye = kernels::Mat3<T>::Identity();
-        add_block(Idx::kAttUa, girdle - arm_node_detail::skew(r_ua),
-                  girdle - arm_node_detail::skew(r_el));
-        add_block(Idx::kAttFa, zero, -arm_node_detail::skew(r_fa));
-        add_block(Idx::kShoulder, eye, eye);
-        if (girdle_on) add_block(Idx::kGirdle, eye * e, eye * e);
-        if (mount_on) {
-          add_block(Idx::kMountUa, c_ua * arm_node_detail::skew(o_ua),
-                    c_ua * arm_node_detail::skew(o_el));
-          add_block(Idx::kMountFa, zero, c_fa * arm_node_detail::skew(o_fa));
+        Eigen::Matrix<T, 3, 12> j[2];
+        j[0].setZero();
+        j[1].setZero();
+        j[0].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_ua);
+        j[1].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_el);
+        j[1].template block<3, 3>(0, 3) = -arm_node_detail::skew(r_fa);
+        for (int u = 0; u < 2; ++u) {
+          j[u].template block<3, 3>(0, 6).setIdentity();
+          j[u].template block<3, 3>(0, 9) = kernels::Mat3<T>::Identity() * e;
         }
+        const int idx[12] = {Idx::kAttUa,    Idx::kAttUa + 1,    Idx::kAttUa + 2,
+                             Idx::kAttFa,    Idx::kAttFa + 1,    Idx::kAttFa + 2,
+                             Idx::kShoulder, Idx::kShoulder + 1, Idx::kShoulder + 2,
+                             Idx::kGirdle,   Idx::kGirdle + 1,   Idx::kGirdle + 2};
         const auto& P = best_.state().P;
-        for (int u = 0; u < 2; ++u) {  // the diagonal of J P J^T, the record's variances
-          for (int r = 0; r < 3; ++r) {
-            T acc = T(0);
-            for (int a = 0; a < nj; ++a) {
-              T row = T(0);
-              for (int c = 0; c < nj; ++c) row += P(idx[a], idx[c]) * j[u](r, c);
-              acc += j[u](r, a) * row;
-            }
-            var[u](r) = acc;
+        if (!mount_on) {
+          for (int u = 0; u < 2; ++u)
+            var[u] = arm_node_detail::chain_variance(P, j[u], idx, girdle_on ? 12 : 9);
+        } else {
+          int idx_m[18];
+          for (int c = 0; c < 12; ++c) idx_m[c] = idx[c];
+          for (int c = 0; c < 6; ++c) idx_m[12 + c] = Idx::kMountUa + c;
+          Eigen::Matrix<T, 3, 18> jm[2];
+          for (int u = 0; u < 2; ++u) {
+            jm[u].setZero();
+            jm[u].template leftCols<12>() = j[u];
           }
+          jm[0].template block<3, 3>(0, 12) = c_ua * arm_node_detail::skew(o_ua);
+          jm[1].template block<3, 3>(0, 12) = c_ua * arm_node_detail::skew(o_el);
+          jm[1].template block<3, 3>(0, 15) = c_fa * arm_node_detail::skew(o_fa);
+          for (int u = 0; u < 2; ++u) var[u] = arm_node_detail::chain_variance(P, jm[u], idx_m, 18);
         }
         has_cov = true;
         break;

@@ -42,7 +42,7 @@
 //   mounting is optional: a strap by eye sits degrees off the segment (paper-real: 3 deg per
 //   axis, 1-2 cm at the wrist, and a hinge constraint that no longer holds for the units); the
 //   ranges see the segments, the IMU the units, and as the arm turns the constant rotation between
-//   them becomes visible (the long axes learnt to 1.4 / 2.1 deg from 3.2 / 4.6 over a minute,
+//   them becomes visible (the long axes learnt to 1.45 / 2.13 deg from 3.23 / 4.64 in a minute,
 //   tests/arm_fusion). Where the units sit true, the six more states only add their estimation
 //   noise (host-sim/fusion/README.md, "Mounting").
 // Propagation (100 Hz): q <- q (x) Exp((w - b) o (1 - k) dt) with the mid-point rate of two gyro
@@ -434,10 +434,13 @@ inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const Fu
   o.k_ua += dx.template segment<3>(I::kGyrScaleUa);
   o.k_fa += dx.template segment<3>(I::kGyrScaleFa);
   o.girdle_m_per_rad += dx.template segment<3>(I::kGirdle);
-  o.mount_ua = quat_normalized(
-      quat_mul(x.mount_ua, fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kMountUa)))));
-  o.mount_fa = quat_normalized(
-      quat_mul(x.mount_fa, fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kMountFa)))));
+  // Held (dm = 0, the filter's every update by default): nothing to rotate.
+  const Vec3<T> dm_ua = dx.template segment<3>(I::kMountUa);
+  const Vec3<T> dm_fa = dx.template segment<3>(I::kMountFa);
+  if (dm_ua(0) != T(0) || dm_ua(1) != T(0) || dm_ua(2) != T(0))
+    o.mount_ua = quat_normalized(quat_mul(x.mount_ua, fusion_quat_exp(dm_ua)));
+  if (dm_fa(0) != T(0) || dm_fa(1) != T(0) || dm_fa(2) != T(0))
+    o.mount_fa = quat_normalized(quat_mul(x.mount_fa, fusion_quat_exp(dm_fa)));
   return o;
 }
 
@@ -586,16 +589,23 @@ inline ArmPose<T> fusion_pose(const ArmParams<T>& arm, const ArmFusionNominal<T>
                               bool with_girdle, bool with_mount) {
   ArmPose<T> p;
   p.shoulder_m = with_girdle ? fusion_shoulder_centre(x) : x.shoulder_nav_m;
-  auto seg = [&](const Quat<T>& q_m, const Vec3<T>& v) {
-    return with_mount ? fusion_seg_in_unit(q_m, v) : v;
+  if (!with_mount) {  // the rigid model, as cheap as before the mounting states
+    ArmParams<T> a = arm;
+    a.shoulder_nav_m = p.shoulder_m;
+    return arm_forward(a, x.q_nav_ua, x.q_nav_fa);
+  }
+  // quat_rotate, not two rotation matrices: this runs on every node tick (the MCU cost).
+  auto seg = [&](const Quat<T>& q, const Quat<T>& q_m, const Vec3<T>& v) {
+    return quat_rotate(q, fusion_seg_in_unit(q_m, v));
   };
-  const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
-  p.elbow_m = p.shoulder_m + C_ua * seg(x.mount_ua, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m));
-  p.wrist_m = p.elbow_m + C_fa * seg(x.mount_fa, Vec3<T>(T(0), T(0), -arm.forearm_length_m));
-  p.unit_ua_m = p.shoulder_m + C_ua * seg(x.mount_ua, arm.upper_arm.offset_m);
-  p.unit_fa_m = p.elbow_m + C_fa * seg(x.mount_fa, arm.forearm.offset_m);
-  p.tag_ua_m = p.unit_ua_m + C_ua * arm.upper_arm.tag_offset_m;
-  p.tag_fa_m = p.unit_fa_m + C_fa * arm.forearm.tag_offset_m;
+  const Quat<T>& q_ua = x.q_nav_ua;
+  const Quat<T>& q_fa = x.q_nav_fa;
+  p.elbow_m = p.shoulder_m + seg(q_ua, x.mount_ua, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m));
+  p.wrist_m = p.elbow_m + seg(q_fa, x.mount_fa, Vec3<T>(T(0), T(0), -arm.forearm_length_m));
+  p.unit_ua_m = p.shoulder_m + seg(q_ua, x.mount_ua, arm.upper_arm.offset_m);
+  p.unit_fa_m = p.elbow_m + seg(q_fa, x.mount_fa, arm.forearm.offset_m);
+  p.tag_ua_m = p.unit_ua_m + quat_rotate(q_ua, arm.upper_arm.tag_offset_m);
+  p.tag_fa_m = p.unit_fa_m + quat_rotate(q_fa, arm.forearm.tag_offset_m);
   return p;
 }
 
@@ -674,16 +684,17 @@ inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, T v
     ex = fusion_seg_in_unit(x.mount_ua, ex);
     ez = fusion_seg_in_unit(x.mount_fa, ez);
   }
-  const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
-  const Vec3<T> a = C_ua * ex;
-  const Vec3<T> b = C_fa * ez;
+  const Vec3<T> a = quat_rotate(x.q_nav_ua, ex);
+  const Vec3<T> b = quat_rotate(x.q_nav_fa, ez);
   const Vec3<T> bxa = b.cross(a);
   m.predicted = a.dot(b);
   m.H.template segment<3>(I::kAttUa) = -bxa.transpose();
   m.H.template segment<3>(I::kAttFa) = bxa.transpose();
-  if (with_mount) {
-    m.H.template segment<3>(I::kMountUa) = b.transpose() * C_ua * skew(ex);
-    m.H.template segment<3>(I::kMountFa) = a.transpose() * C_fa * skew(ez);
+  if (with_mount) {  // b^T C_ua [ex]x = (C_ua^T b)^T [ex]x, and the same for the forearm
+    const Vec3<T> b_ua = quat_rotate(quat_conj(x.q_nav_ua), b);
+    const Vec3<T> a_fa = quat_rotate(quat_conj(x.q_nav_fa), a);
+    m.H.template segment<3>(I::kMountUa) = b_ua.transpose() * skew(ex);
+    m.H.template segment<3>(I::kMountFa) = a_fa.transpose() * skew(ez);
   }
   m.variance = variance;
   m.valid = all_finite(a) && all_finite(b);
@@ -935,18 +946,22 @@ class ArmFusion {
   /// estimated).
   Vec3<T> predicted_linear_acc(Segment seg) const {
     const State& s = state_;
-    const bool mnt = params_.estimate_mount;
-    auto lever = [&](const Quat<T>& q, const Quat<T>& q_m, const Vec3<T>& v) {
-      return quat_rotate(q, mnt ? fusion_seg_in_unit(q_m, v) : v);
-    };
-    const Vec3<T> r_ua = lever(s.x.q_nav_ua, s.x.mount_ua, arm_.upper_arm.offset_m);
+    // The levers in the unit frames (through the mounting when it is estimated).
+    Vec3<T> o_ua = arm_.upper_arm.offset_m;
+    Vec3<T> o_e(T(0), T(0), -arm_.upper_arm_length_m);
+    Vec3<T> o_fa = arm_.forearm.offset_m;
+    if (params_.estimate_mount) {
+      o_ua = fusion_seg_in_unit(s.x.mount_ua, o_ua);
+      o_e = fusion_seg_in_unit(s.x.mount_ua, o_e);
+      o_fa = fusion_seg_in_unit(s.x.mount_fa, o_fa);
+    }
+    const Vec3<T> r_ua = quat_rotate(s.x.q_nav_ua, o_ua);
     auto point_acc = [](const Vec3<T>& w, const Vec3<T>& dw, const Vec3<T>& r) {
       return Vec3<T>(dw.cross(r) + w.cross(Vec3<T>(w.cross(r))));
     };
     if (seg == Segment::kUpperArm) return point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_ua);
-    const Vec3<T> r_e =
-        lever(s.x.q_nav_ua, s.x.mount_ua, Vec3<T>(T(0), T(0), -arm_.upper_arm_length_m));
-    const Vec3<T> r_fa = lever(s.x.q_nav_fa, s.x.mount_fa, arm_.forearm.offset_m);
+    const Vec3<T> r_e = quat_rotate(s.x.q_nav_ua, o_e);
+    const Vec3<T> r_fa = quat_rotate(s.x.q_nav_fa, o_fa);
     return Vec3<T>(point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_e) +
                    point_acc(s.w_nav_fa_rad_s, s.dw_nav_fa_rad_s2, r_fa));
   }

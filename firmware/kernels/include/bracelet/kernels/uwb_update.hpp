@@ -81,21 +81,22 @@ inline UwbUpdateStatus joseph_update(VecN<T, N>& x, MatN<T, N>& P, const RowN<T,
 template <typename T, int N>
 inline UwbUpdateStatus rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s, T y,
                                     int n_active = N) {
-  if (!is_finite(y) || !is_finite(s) || !(s > T(0)) || !all_finite(ph)) {
-    return UwbUpdateStatus::kNumericalFault;
-  }
-  const VecN<T, N> k = ph / s;
-  if (!all_finite(k)) return UwbUpdateStatus::kNumericalFault;
+  if (!is_finite(y) || !is_finite(s) || !(s > T(0))) return UwbUpdateStatus::kNumericalFault;
   const int n = n_active < 0 ? 0 : (n_active > N ? N : n_active);
   for (int i = n; i < N; ++i) {
-    if (ph(i) != T(0)) return UwbUpdateStatus::kNumericalFault;
+    if (ph(i) != T(0)) return UwbUpdateStatus::kNumericalFault;  // a held state (also not NaN)
   }
+  // The gain and the new dx over the active states only (held: zero gain, dx unchanged).
+  VecN<T, N> k;
+  VecN<T, N> dx_new = dx;
   for (int i = 0; i < n; ++i) {
+    k(i) = ph(i) / s;
+    dx_new(i) += k(i) * y;
     const T d = P(i, i) - k(i) * ph(i);
-    if (!is_finite(d) || d < T(0)) return UwbUpdateStatus::kNumericalFault;
+    if (!is_finite(k(i)) || !is_finite(dx_new(i)) || !is_finite(d) || d < T(0)) {
+      return UwbUpdateStatus::kNumericalFault;
+    }
   }
-  const VecN<T, N> dx_new = dx + k * y;
-  if (!all_finite(dx_new)) return UwbUpdateStatus::kNumericalFault;
   // Column j of the upper triangle, then its mirror into row j; unrolled by four (the MCU's
   // loop overhead was a third of the update), the arithmetic unchanged.
   T* const p0 = P.data();  // column-major
