@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "bracelet/app/best_settings.hpp"
 #include "fusion/run_fusion.hpp"
 #include "sim/eval_arm.hpp"
 #include "sim/simulator.hpp"
@@ -85,9 +86,9 @@ TEST(ArmFusionEval, GirdleStatesFollowTheRisingShoulder) {
 
 // paper-real straps each unit on 3 deg (per axis) off its segment. The mounting states (off by
 // default) learn that rotation from the ranges as the arm turns. Over the 9 held-out trials of
-// seeds 11-13 with the settings for a human subject (host-sim/fusion/README.md, "Mounting"): the
+// seeds 11-13 with the settings for a human subject (kBestHumanSubjectSettings): the
 // misalignment of each unit's long axis at the end of the trial (the part of the mounting the
-// positions depend on), and the horizontal errors against the same settings without mounting
+// positions depend on), and the horizontal errors against the same settings without the mounting
 // states. The true mounting is the unit orientation of the same trial simulated without mounting
 // error, seen from the one with (at t = 0, before the soft-tissue motion starts: q_unit = q_seg (x)
 // q_m).
@@ -117,9 +118,8 @@ TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
                               rec.reference[0].q_nav_fa)};
       fusion::FusionRunOptions opt;
       opt.init_from_reference = true;
-      opt.params.estimate_girdle = true;
-      opt.params.acc_sigma = 0.4;
-      opt.params.elbow_sigma_rad = 0.05;
+      bracelet::app::set_best_human_subject(opt.params);
+      opt.params.estimate_mount = false;
       const sim::ArmRmse rigid = run_best(rec, opt);
       opt.params.estimate_mount = true;
       fusion::FusionRunResult fr;

@@ -117,3 +117,28 @@ TEST(BestSettings, HostTextFormNamesTheOptionInItsErrors) {
 }
 
 }  // namespace
+
+// The human-subject settings: the text and the function set the same parameters.
+TEST(BestSettings, HumanSubjectTextAndFunctionAgree) {
+  ZeroedParams by_text, by_function;
+  const std::string text = app::kBestHumanSubjectSettings;
+  std::size_t begin = 0;
+  int count = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find(' ', begin);
+    if (end == std::string::npos) end = text.size();
+    const std::string item = text.substr(begin, end - begin);
+    const std::size_t eq = item.find('=');
+    ASSERT_NE(eq, std::string::npos) << item;
+    EXPECT_EQ(app::set_best_param(*by_text.p, item.substr(0, eq).c_str(),
+                                  std::stod(item.substr(eq + 1))),
+              app::BestSetStatus::kOk)
+        << item;
+    ++count;
+    begin = end + 1;
+  }
+  EXPECT_EQ(count, 5);
+  app::set_best_human_subject(*by_function.p);
+  EXPECT_TRUE(by_text.same(by_function));
+  EXPECT_FALSE(by_text.same(ZeroedParams()));
+}

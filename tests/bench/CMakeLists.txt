@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 add_executable(bench-kernels bench_kernels.cpp bench_orient_best.cpp bench_arm_fusion.cpp)
-target_link_libraries(bench-kernels PRIVATE bracelet_kernels benchmark::benchmark bracelet_warnings)
+target_link_libraries(bench-kernels PRIVATE bracelet_kernels bracelet_app benchmark::benchmark bracelet_warnings)
 
 # The full node loop on the bundled traces (host-sim's replay; per simulated second).
 if(TARGET bracelet_hostsim)

@@ -1,12 +1,14 @@
 // Cost of one 100 Hz tick of the tightly coupled arm filter (arm_fusion.hpp, method `best`) with
 // two units: propagation, two accelerometer tilts, two magnetometer headings, the elbow
 // constraint, and on average 0.8 UWB ranges (a DS-TWR round of 4 anchors per tag every 10 ticks),
-// double and float; plus the parts alone.
+// double and float; plus the parts alone, and the tick with the human-subject settings (girdle and
+// mounting states on: 50 error states; app/best_settings.hpp).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <vector>
 
+#include "bracelet/app/best_settings.hpp"
 #include "bracelet/kernels/arm_fusion.hpp"
 
 namespace {
@@ -14,16 +16,24 @@ namespace {
 using namespace bracelet::kernels;
 
 template <typename T>
+ArmFusionParams<T> rig_params(bool human) {
+  ArmFusionParams<T> p;
+  if (human) bracelet::app::set_best_human_subject(p);
+  return p;
+}
+
+template <typename T>
 struct Rig {
+  explicit Rig(bool human = false) : f(arm, rig_params<T>(human)) { init(); }
   ArmParams<T> arm;
-  ArmFusion<T> f{arm, ArmFusionParams<T>{}};
+  ArmFusion<T> f;
   Vec3<T> anchors[4] = {Vec3<T>(T(0), T(0), T(0.5)), Vec3<T>(T(3), T(3), T(0.5)),
                         Vec3<T>(T(3), T(0), T(2.5)), Vec3<T>(T(0), T(3), T(2.5))};
   std::vector<Vec3<T>> gyr;
   Vec3<T> acc{T(0.05), T(-0.03), T(9.8)};
   Vec3<T> mag{T(0.2), T(28.7), T(-41.0)};
   T range_ua[4], range_fa[4];
-  Rig() {
+  void init() {
     UwbAnchor<T> a[4];
     for (int i = 0; i < 4; ++i) a[i].p_nav_m = anchors[i];
     f.set_anchors(a, 4);
@@ -42,8 +52,8 @@ struct Rig {
 };
 
 template <typename T>
-void BM_ArmFusionTick(benchmark::State& st) {
-  Rig<T> r;
+void arm_fusion_ticks(benchmark::State& st, bool human) {
+  Rig<T> r(human);
   std::size_t i = 0;
   for (auto _ : st) {
     const Vec3<T>& g = r.gyr[i & 255];
@@ -59,7 +69,18 @@ void BM_ArmFusionTick(benchmark::State& st) {
     benchmark::DoNotOptimize(r.f.state().x.q_nav_fa);
     ++i;
   }
-  st.SetLabel("one 100 Hz tick, two units, 0.8 ranges");
+  st.SetLabel(human ? "one 100 Hz tick, two units, 0.8 ranges, girdle and mounting states"
+                    : "one 100 Hz tick, two units, 0.8 ranges");
+}
+
+template <typename T>
+void BM_ArmFusionTick(benchmark::State& st) {
+  arm_fusion_ticks<T>(st, false);
+}
+
+template <typename T>
+void BM_ArmFusionTickHumanSubject(benchmark::State& st) {
+  arm_fusion_ticks<T>(st, true);
 }
 
 template <typename T>
@@ -87,6 +108,8 @@ void BM_ArmFusionRange(benchmark::State& st) {
 
 BENCHMARK_TEMPLATE(BM_ArmFusionTick, double);
 BENCHMARK_TEMPLATE(BM_ArmFusionTick, float);
+BENCHMARK_TEMPLATE(BM_ArmFusionTickHumanSubject, double);
+BENCHMARK_TEMPLATE(BM_ArmFusionTickHumanSubject, float);
 BENCHMARK_TEMPLATE(BM_ArmFusionPropagate, double);
 BENCHMARK_TEMPLATE(BM_ArmFusionPropagate, float);
 BENCHMARK_TEMPLATE(BM_ArmFusionRange, double);

@@ -105,4 +105,21 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
   return BestSetStatus::kUnknownName;
 }
 
+/// The settings for a human subject (units strapped on by eye, a shoulder that rises with the arm
+/// and sways), as the text --best-set / --set / [best] take: the girdle and mounting states on,
+/// the accelerometer trusted less (soft tissue) and the hinge loosened. Chosen on paper-real's
+/// tuning seeds 1-2 (host-sim/fusion/README.md, "Mounting, and the settings for a human subject").
+inline constexpr const char* kBestHumanSubjectSettings =
+    "girdle=1 mount=1 acc_sigma=0.4 elbow_sigma=0.05 girdle0=0.02";
+
+/// Applies kBestHumanSubjectSettings.
+template <typename T>
+void set_best_human_subject(kernels::ArmFusionParams<T>& p) {
+  p.estimate_girdle = true;
+  p.estimate_mount = true;
+  p.acc_sigma = T(0.4);
+  p.elbow_sigma_rad = T(0.05);
+  p.girdle0_sigma_m_per_rad = T(0.02);
+}
+
 }  // namespace bracelet::app
