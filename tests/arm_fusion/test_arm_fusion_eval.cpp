@@ -116,8 +116,7 @@ TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
                               rec.reference[0].q_nav_ua),
           k::quat_mul<double>(k::quat_conj<double>(rec0.reference[0].q_nav_fa),
                               rec.reference[0].q_nav_fa)};
-      fusion::FusionRunOptions opt;
-      opt.init_from_reference = true;
+      fusion::FusionRunOptions opt;  // initialised as the node is: from the still period
       bracelet::app::set_best_human_subject(opt.params);
       opt.params.estimate_mount = false;
       const sim::ArmRmse rigid = run_best(rec, opt);

@@ -137,7 +137,7 @@ TEST(BestSettings, HumanSubjectTextAndFunctionAgree) {
     ++count;
     begin = end + 1;
   }
-  EXPECT_EQ(count, 5);
+  EXPECT_EQ(count, 4);
   app::set_best_human_subject(*by_function.p);
   EXPECT_TRUE(by_text.same(by_function));
   EXPECT_FALSE(by_text.same(ZeroedParams()));

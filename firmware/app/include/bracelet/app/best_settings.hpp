@@ -110,7 +110,7 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
 /// the accelerometer trusted less (soft tissue) and the hinge loosened. Chosen on paper-real's
 /// tuning seeds 1-2 (host-sim/fusion/README.md, "Mounting, and the settings for a human subject").
 inline constexpr const char* kBestHumanSubjectSettings =
-    "girdle=1 mount=1 acc_sigma=0.4 elbow_sigma=0.05 girdle0=0.02";
+    "girdle=1 mount=1 acc_sigma=0.4 elbow_sigma=0.05";
 
 /// Applies kBestHumanSubjectSettings.
 template <typename T>
@@ -119,7 +119,6 @@ void set_best_human_subject(kernels::ArmFusionParams<T>& p) {
   p.estimate_mount = true;
   p.acc_sigma = T(0.4);
   p.elbow_sigma_rad = T(0.05);
-  p.girdle0_sigma_m_per_rad = T(0.02);
 }
 
 }  // namespace bracelet::app

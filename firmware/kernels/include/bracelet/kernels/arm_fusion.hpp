@@ -42,7 +42,7 @@
 //   mounting is optional: a strap by eye sits degrees off the segment (paper-real: 3 deg per
 //   axis, 1-2 cm at the wrist, and a hinge constraint that no longer holds for the units); the
 //   ranges see the segments, the IMU the units, and as the arm turns the constant rotation between
-//   them becomes visible (the long axes learnt to 1.45 / 2.13 deg from 3.23 / 4.64 in a minute,
+//   them becomes visible (the long axes learnt to 1.41 / 2.09 deg from 3.23 / 4.64 in a minute,
 //   tests/arm_fusion). Where the units sit true, the six more states only add their estimation
 //   noise (host-sim/fusion/README.md, "Mounting").
 // Propagation (100 Hz): q <- q (x) Exp((w - b) o (1 - k) dt) with the mid-point rate of two gyro
