@@ -47,4 +47,10 @@ echo "== 4. Arm fusion beyond the paper: best vs imu_rk4 vs uwb (held-out seeds 
   sed -n '/^mean over/,$p'
 
 echo
+echo "== 5. The same on paper-real (mounting error, soft tissue, shoulder girdle and sway), settings for a human subject (held-out seeds 11-13) [cm] =="
+"$hs" eval-fusion --simulate --profile paper-real --seeds 11,12,13 --set girdle=1 --set mount=1 \
+  --set acc_sigma=0.4 --set elbow_sigma=0.05 --json "$out/eval-fusion-paper-real.json" 2>/dev/null |
+  sed -n '/^mean over/,$p'
+
+echo
 echo "results: $out/"
