@@ -5,6 +5,7 @@
 #include <cstring>
 #include <new>
 #include <string>
+#include <vector>
 
 #include "bracelet/app/best_settings.hpp"
 #include "fusion/run_fusion.hpp"
@@ -30,25 +31,31 @@ struct ZeroedParams {
   bool same(const ZeroedParams& o) const { return std::memcmp(buf, o.buf, sizeof buf) == 0; }
 };
 
+/// The items of a list separated by `sep`.
+std::vector<std::string> split(const std::string& list, const std::string& sep) {
+  std::vector<std::string> out;
+  std::size_t begin = 0;
+  while (begin < list.size()) {
+    std::size_t end = list.find(sep, begin);
+    if (end == std::string::npos) end = list.size();
+    out.push_back(list.substr(begin, end - begin));
+    begin = end + sep.size();
+  }
+  return out;
+}
+
 TEST(BestSettings, EveryNameOfTheListSetsAParameter) {
   // Each name in kBestSettingNames (before the switches) is accepted and changes the params.
   const std::string names = app::kBestSettingNames;
-  const std::string numbers = names.substr(0, names.find(" (integer"));
-  std::size_t begin = 0;
-  int count = 0;
-  while (begin < numbers.size()) {
-    std::size_t end = numbers.find(", ", begin);
-    if (end == std::string::npos) end = numbers.size();
-    const std::string name = numbers.substr(begin, end - begin);
+  const std::vector<std::string> numbers = split(names.substr(0, names.find(" (integer")), ", ");
+  for (const std::string& name : numbers) {
     const ZeroedParams defaults;
     ZeroedParams z;
     const double v = name == "aux_period" ? 7.0 : 0.123;
     EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), v), app::BestSetStatus::kOk) << name;
     EXPECT_FALSE(z.same(defaults)) << name;
-    ++count;
-    begin = end + 2;
   }
-  EXPECT_EQ(count, 35);
+  EXPECT_EQ(numbers.size(), 35u);
   k::ArmFusionParams<float> f;
   ASSERT_EQ(app::set_best_param(f, "range_sigma", 0.08), app::BestSetStatus::kOk);
   EXPECT_EQ(f.range_sigma_m, 0.08f);
@@ -61,21 +68,14 @@ TEST(BestSettings, EverySwitchOfTheListTurnsItsStateOnAndOff) {
   const std::string key = "switches (0/1): ";
   const std::size_t at = names.find(key);
   ASSERT_NE(at, std::string::npos);
-  const std::string switches = names.substr(at + key.size());
-  std::size_t begin = 0;
-  int count = 0;
-  while (begin < switches.size()) {
-    std::size_t end = switches.find(", ", begin);
-    if (end == std::string::npos) end = switches.size();
-    const std::string name = switches.substr(begin, end - begin);
+  const std::vector<std::string> switches = split(names.substr(at + key.size()), ", ");
+  for (const std::string& name : switches) {
     ZeroedParams on, off;
     EXPECT_EQ(app::set_best_param(*on.p, name.c_str(), 1), app::BestSetStatus::kOk) << name;
     EXPECT_EQ(app::set_best_param(*off.p, name.c_str(), 0), app::BestSetStatus::kOk) << name;
     EXPECT_FALSE(on.same(off)) << name;
-    ++count;
-    begin = end + 2;
   }
-  EXPECT_EQ(count, 9);
+  EXPECT_EQ(switches.size(), 9u);
 }
 
 TEST(BestSettings, SwitchesTakeZeroOrOneAndBadInputChangesNothing) {
@@ -121,23 +121,16 @@ TEST(BestSettings, HostTextFormNamesTheOptionInItsErrors) {
 // The human-subject settings: the text and the function set the same parameters.
 TEST(BestSettings, HumanSubjectTextAndFunctionAgree) {
   ZeroedParams by_text, by_function;
-  const std::string text = app::kBestHumanSubjectSettings;
-  std::size_t begin = 0;
-  int count = 0;
-  while (begin < text.size()) {
-    std::size_t end = text.find(' ', begin);
-    if (end == std::string::npos) end = text.size();
-    const std::string item = text.substr(begin, end - begin);
+  const std::vector<std::string> items = split(app::kBestHumanSubjectSettings, " ");
+  for (const std::string& item : items) {
     const std::size_t eq = item.find('=');
     ASSERT_NE(eq, std::string::npos) << item;
-    EXPECT_EQ(app::set_best_param(*by_text.p, item.substr(0, eq).c_str(),
-                                  std::stod(item.substr(eq + 1))),
-              app::BestSetStatus::kOk)
+    EXPECT_EQ(
+        app::set_best_param(*by_text.p, item.substr(0, eq).c_str(), std::stod(item.substr(eq + 1))),
+        app::BestSetStatus::kOk)
         << item;
-    ++count;
-    begin = end + 1;
   }
-  EXPECT_EQ(count, 4);
+  EXPECT_EQ(items.size(), 4u);
   app::set_best_human_subject(*by_function.p);
   EXPECT_TRUE(by_text.same(by_function));
   EXPECT_FALSE(by_text.same(ZeroedParams()));

@@ -172,20 +172,30 @@ TEST(BundledTraces, TheImuMethodsRunOrientEskfInMadgwicksPlace) {
     ASSERT_TRUE(hs::testing::same_record(c_mad.records[k], c_best.records[k])) << k;
 }
 
+namespace {
+
+/// `best` through the node on a bundled trace, from the reference's first pose (opt's best
+/// parameters as given).
+hs::armnode::NodeRunOutput run_best_node(const Bundle& b, hs::armnode::NodeRunOptions opt) {
+  opt.method = app::ArmMethod::kBest;
+  opt.init_from_reference = true;
+  hs::armnode::NodeRunOutput out;
+  std::string error;
+  EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
+      << error;
+  return out;
+}
+
+}  // namespace
+
 // --best-set reaches the node: NodeRunOptions::best is the node's ArmFusionParams, and the
 // summary rows carry the settings as given.
 TEST(BundledTraces, BestSettingsReachTheNodeLoopAndTheSummary) {
   const Bundle& b = bundle(1);
   auto run = [&](bool girdle) {
     hs::armnode::NodeRunOptions opt;
-    opt.method = app::ArmMethod::kBest;
-    opt.init_from_reference = true;
     opt.best.estimate_girdle = girdle;
-    hs::armnode::NodeRunOutput out;
-    std::string error;
-    EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
-        << error;
-    return out;
+    return run_best_node(b, opt);
   };
   const auto rigid = run(false), girdle = run(true);
   ASSERT_EQ(girdle.records.size(), 6301u);
@@ -216,14 +226,8 @@ TEST(BundledTraces, MountingStatesWidenTheRecordedVariances) {
   const Bundle& b = bundle(1);
   auto run = [&](bool mount) {
     hs::armnode::NodeRunOptions opt;
-    opt.method = app::ArmMethod::kBest;
-    opt.init_from_reference = true;
     opt.best.estimate_mount = mount;
-    hs::armnode::NodeRunOutput out;
-    std::string error;
-    EXPECT_TRUE(hs::armnode::run_node_replay(b.trace, "node.trace.xz", b.meta, opt, out, error))
-        << error;
-    return out;
+    return run_best_node(b, opt);
   };
   const auto rigid = run(false), mount = run(true);
   ASSERT_EQ(mount.records.size(), rigid.records.size());
