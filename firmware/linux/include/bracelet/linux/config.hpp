@@ -60,7 +60,9 @@
 //   [best] with method = best: the filter's parameters by name, NAME = NUMBER (SI units; the
 //                               names of app/best_settings.hpp, listed in host-sim/fusion/
 //                               README.md), e.g. girdle = 1 (the optional shoulder-girdle
-//                               states); switches take 0 or 1           defaults ArmFusionParams'
+//                               states), mount = 1 (mounting errors); a human subject:
+//                               girdle = 1, mount = 1, acc_sigma = 0.4, elbow_sigma = 0.05
+//                               (app::kBestHumanSubjectSettings); switches take 0 or 1           defaults ArmFusionParams'
 #pragma once
 
 #include <cstddef>
