@@ -35,9 +35,11 @@ const Command kCommands[] = {
      "uwb-static [--sigma M] [--trials N] [--seconds S] [--cube M] [--seed N] [--source ...]"},
     {"simulate", cmd_simulate, "simulate --motion 1|2|3 --profile paper [--seed N] --out DIR"},
     {"eval-arm", cmd_eval_arm,
-     "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb [--init-from-reference]"},
+     "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb "
+     "[--init-from-reference]"},
     {"eval-fusion", cmd_eval_fusion,
-     "eval-fusion [DIR ...] [--simulate] [--seeds N,..] [--nlos P] [--mag-disturbance UT] [--smooth]"},
+     "eval-fusion [DIR ...] [--simulate] [--seeds N,..] [--nlos P] [--mag-disturbance UT] "
+     "[--smooth]"},
     {"run-recording", cmd_run_recording,
      "run-recording DIR --method M --out OUTDIR [--init-from-reference] [--trace-out FILE]"},
     {"bundle-motions", cmd_bundle_motions,

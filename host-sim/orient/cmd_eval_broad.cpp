@@ -23,7 +23,8 @@ namespace {
 
 const char kHelp[] =
     "usage: host-sim eval-broad [DIR] [--json OUT.json] [--filters F1,F2] [--scalars S1,S2]\n"
-    "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--rate HZ] [--best-params P]\n"
+    "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--rate HZ] "
+    "[--best-params P]\n"
     "\n"
     "Runs the filters on every trial (*.mat) in DIR (default ../shared/data/broad) and prints the\n"
     "total, heading and inclination RMSE [deg] per trial and per group of DIR/trials.json (when\n"

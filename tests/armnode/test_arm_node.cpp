@@ -142,8 +142,8 @@ TEST(ArmNodeLive, OneRecordPerSampleAndOneRoundPerUnitEveryTenthTick) {
 
 TEST(ArmNodeLive, UwbFixFlagsSayWhatTheMethodFused) {
   const hs::Recording rec = hs::testing::cut_recording(1, 4.0);
-  for (app::ArmMethod m : {app::ArmMethod::kImuRk4, app::ArmMethod::kBest,
-                           app::ArmMethod::kImuUwbCorrected}) {
+  for (app::ArmMethod m :
+       {app::ArmMethod::kImuRk4, app::ArmMethod::kBest, app::ArmMethod::kImuUwbCorrected}) {
     const NodeRunOutput out = run_live(rec, m, nullptr);
     ASSERT_EQ(out.records.size(), 400u);
     std::size_t fix_ticks[2] = {0, 0}, rejected[2] = {0, 0}, fix_off_round = 0;
