@@ -86,7 +86,7 @@ TEST(ArmFusionEval, GirdleStatesFollowTheRisingShoulder) {
 
 // paper-real straps each unit on 3 deg (per axis) off its segment. The mounting states (off by
 // default) learn that rotation from the ranges as the arm turns. Over the 9 held-out trials of
-// seeds 11-13 with the settings for a human subject (kBestHumanSubjectSettings): the
+// seeds 11-13 with the settings for a human subject (kBestHumanSubject): the
 // misalignment of each unit's long axis at the end of the trial (the part of the mounting the
 // positions depend on), and the horizontal errors against the same settings without the mounting
 // states. The true mounting is the unit orientation of the same trial simulated without mounting
@@ -117,7 +117,8 @@ TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
           k::quat_mul<double>(k::quat_conj<double>(rec0.reference[0].q_nav_fa),
                               rec.reference[0].q_nav_fa)};
       fusion::FusionRunOptions opt;  // initialised as the node is: from the still period
-      bracelet::app::set_best_human_subject(opt.params);
+      ASSERT_EQ(bracelet::app::set_best_human_subject(opt.params),
+                bracelet::app::BestSetStatus::kOk);
       opt.params.estimate_mount = false;
       const sim::ArmRmse rigid = run_best(rec, opt);
       opt.params.estimate_mount = true;

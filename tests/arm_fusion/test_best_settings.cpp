@@ -118,20 +118,15 @@ TEST(BestSettings, HostTextFormNamesTheOptionInItsErrors) {
 
 }  // namespace
 
-// The human-subject settings: the text and the function set the same parameters.
-TEST(BestSettings, HumanSubjectTextAndFunctionAgree) {
-  ZeroedParams by_text, by_function;
-  const std::vector<std::string> items = split(app::kBestHumanSubjectSettings, " ");
-  for (const std::string& item : items) {
-    const std::size_t eq = item.find('=');
-    ASSERT_NE(eq, std::string::npos) << item;
-    EXPECT_EQ(
-        app::set_best_param(*by_text.p, item.substr(0, eq).c_str(), std::stod(item.substr(eq + 1))),
-        app::BestSetStatus::kOk)
-        << item;
-  }
-  EXPECT_EQ(items.size(), 4u);
-  app::set_best_human_subject(*by_function.p);
-  EXPECT_TRUE(by_text.same(by_function));
-  EXPECT_FALSE(by_text.same(ZeroedParams()));
+// The human-subject settings: every entry is a known name with a valid value, and together they
+// set what host-sim/fusion/README.md documents (and nothing else).
+TEST(BestSettings, HumanSubjectSettingsSetTheDocumentedParameters) {
+  ZeroedParams z, want;
+  ASSERT_EQ(app::set_best_human_subject(*z.p), app::BestSetStatus::kOk);
+  want.p->estimate_girdle = true;
+  want.p->estimate_mount = true;
+  want.p->acc_sigma = 0.4;
+  want.p->elbow_sigma_rad = 0.05;
+  EXPECT_TRUE(z.same(want));
+  EXPECT_FALSE(z.same(ZeroedParams()));
 }

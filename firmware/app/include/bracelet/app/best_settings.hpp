@@ -105,20 +105,29 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
   return BestSetStatus::kUnknownName;
 }
 
-/// The settings for a human subject (units strapped on by eye, a shoulder that rises with the arm
-/// and sways), as the text --best-set / --set / [best] take: the girdle and mounting states on,
-/// the accelerometer trusted less (soft tissue) and the hinge loosened. Chosen on paper-real's
-/// tuning seeds 1-2 (host-sim/fusion/README.md, "Mounting, and the settings for a human subject").
-inline constexpr const char* kBestHumanSubjectSettings =
-    "girdle=1 mount=1 acc_sigma=0.4 elbow_sigma=0.05";
+/// One setting by name (set_best_param's names and units).
+struct BestSetting {
+  const char* name;
+  double value;
+};
 
-/// Applies kBestHumanSubjectSettings.
+/// The settings for a human subject (units strapped on by eye, a shoulder that rises with the arm
+/// and sways): the girdle and mounting states on, the accelerometer trusted less (soft tissue's
+/// unpredicted accelerations; acc_sigma, unit-vector noise [-]) and the hinge loosened
+/// (elbow_sigma [rad]). Chosen on paper-real's tuning seeds 1-2 (host-sim/fusion/README.md,
+/// "Mounting, and the settings for a human subject"). On the command line the same as
+/// --set / --best-set NAME=VALUE each, or `NAME = VALUE` lines in the Linux program's [best].
+inline constexpr BestSetting kBestHumanSubject[] = {
+    {"girdle", 1.0}, {"mount", 1.0}, {"acc_sigma", 0.4}, {"elbow_sigma", 0.05}};
+
+/// Applies kBestHumanSubject through set_best_param (kOk, or the first entry's failure).
 template <typename T>
-void set_best_human_subject(kernels::ArmFusionParams<T>& p) {
-  p.estimate_girdle = true;
-  p.estimate_mount = true;
-  p.acc_sigma = T(0.4);
-  p.elbow_sigma_rad = T(0.05);
+BestSetStatus set_best_human_subject(kernels::ArmFusionParams<T>& p) {
+  for (const BestSetting& s : kBestHumanSubject) {
+    const BestSetStatus st = set_best_param(p, s.name, s.value);
+    if (st != BestSetStatus::kOk) return st;
+  }
+  return BestSetStatus::kOk;
 }
 
 }  // namespace bracelet::app

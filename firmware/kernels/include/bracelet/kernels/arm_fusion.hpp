@@ -153,7 +153,6 @@ struct ArmFusionIdx {
   static constexpr int gyr_scale(Segment s) {
     return s == Segment::kUpperArm ? kGyrScaleUa : kGyrScaleFa;
   }
-  static constexpr int mount(Segment s) { return s == Segment::kUpperArm ? kMountUa : kMountFa; }
 };
 inline constexpr int kArmFusionN = ArmFusionIdx::kN;
 
@@ -582,30 +581,19 @@ inline FusionScalarModel<T> fusion_range_model(
   return m;
 }
 
-/// Joints, units and tags of a nominal state, by the range model's geometry (girdle term and
-/// mounting included when estimated; with both held this is arm_forward of the two orientations).
+/// Joints, units and tags of a nominal state, by the range model's geometry: arm_forward of the
+/// segment orientations q_seg = q (x) q_m^* (the girdle term included when estimated), the tags on
+/// the units' lever arms (C(q) tag offset). With the mounting held, arm_forward of q itself.
 template <typename T>
 inline ArmPose<T> fusion_pose(const ArmParams<T>& arm, const ArmFusionNominal<T>& x,
                               bool with_girdle, bool with_mount) {
-  ArmPose<T> p;
-  p.shoulder_m = with_girdle ? fusion_shoulder_centre(x) : x.shoulder_nav_m;
-  if (!with_mount) {  // the rigid model, as cheap as before the mounting states
-    ArmParams<T> a = arm;
-    a.shoulder_nav_m = p.shoulder_m;
-    return arm_forward(a, x.q_nav_ua, x.q_nav_fa);
-  }
-  // quat_rotate, not two rotation matrices: this runs on every node tick (the MCU cost).
-  auto seg = [&](const Quat<T>& q, const Quat<T>& q_m, const Vec3<T>& v) {
-    return quat_rotate(q, fusion_seg_in_unit(q_m, v));
-  };
-  const Quat<T>& q_ua = x.q_nav_ua;
-  const Quat<T>& q_fa = x.q_nav_fa;
-  p.elbow_m = p.shoulder_m + seg(q_ua, x.mount_ua, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m));
-  p.wrist_m = p.elbow_m + seg(q_fa, x.mount_fa, Vec3<T>(T(0), T(0), -arm.forearm_length_m));
-  p.unit_ua_m = p.shoulder_m + seg(q_ua, x.mount_ua, arm.upper_arm.offset_m);
-  p.unit_fa_m = p.elbow_m + seg(q_fa, x.mount_fa, arm.forearm.offset_m);
-  p.tag_ua_m = p.unit_ua_m + quat_rotate(q_ua, arm.upper_arm.tag_offset_m);
-  p.tag_fa_m = p.unit_fa_m + quat_rotate(q_fa, arm.forearm.tag_offset_m);
+  ArmParams<T> a = arm;
+  a.shoulder_nav_m = with_girdle ? fusion_shoulder_centre(x) : x.shoulder_nav_m;
+  if (!with_mount) return arm_forward(a, x.q_nav_ua, x.q_nav_fa);
+  ArmPose<T> p = arm_forward(a, quat_mul(x.q_nav_ua, quat_conj(x.mount_ua)),
+                             quat_mul(x.q_nav_fa, quat_conj(x.mount_fa)));
+  p.tag_ua_m = p.unit_ua_m + quat_rotate(x.q_nav_ua, arm.upper_arm.tag_offset_m);
+  p.tag_fa_m = p.unit_fa_m + quat_rotate(x.q_nav_fa, arm.forearm.tag_offset_m);
   return p;
 }
 

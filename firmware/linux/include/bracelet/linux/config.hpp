@@ -62,7 +62,7 @@
 //                               README.md), e.g. girdle = 1 (the optional shoulder-girdle
 //                               states), mount = 1 (mounting errors); a human subject:
 //                               girdle = 1, mount = 1, acc_sigma = 0.4, elbow_sigma = 0.05
-//                               (app::kBestHumanSubjectSettings); switches take 0 or 1
+//                               (app::kBestHumanSubject); switches take 0 or 1
 //                                                                         defaults ArmFusionParams'
 #pragma once
 
