@@ -95,6 +95,18 @@ void print_rows(const std::vector<Row>& rows) {
   }
 }
 
+/// "  best attitude ...": the filter's attitude error against its own standard deviations.
+void print_attitude(const fusion::AttitudeConsistency& a) {
+  if (a.samples == 0) return;
+  std::printf("  best attitude, nav x y z [deg]:");
+  for (int u = 0; u < 2; ++u)
+    std::printf("%s %s error %.2f %.2f %.2f sigma %.2f %.2f %.2f NEES %.1f", u == 0 ? "" : ";",
+                u == 0 ? "upper_arm" : "forearm", a.rmse_deg[u][0], a.rmse_deg[u][1],
+                a.rmse_deg[u][2], a.sigma_deg[u][0], a.sigma_deg[u][1], a.sigma_deg[u][2],
+                a.nees[u]);
+  std::printf("\n");
+}
+
 /// best below imu_rk4 and uwb on every axis of both units.
 bool best_beats(const std::vector<Row>& rows) {
   const Row* best = nullptr;
@@ -250,6 +262,8 @@ int cmd_eval_fusion(int argc, char** argv) {
   bool first_json = true;
   int wins = 0;
   std::vector<Row> sums;
+  fusion::AttitudeConsistency att_sum;
+  std::size_t att_trials = 0;
   for (Trial& t : trials) {
     if (mag_uT > 0 && !fusion::add_forearm_mag_ramp(t.rec, mag_uT, 5.0, 60.0, error)) {
       std::fprintf(stderr, "eval-fusion: %s: %s\n", t.name.c_str(), error.c_str());
@@ -298,6 +312,18 @@ int cmd_eval_fusion(int argc, char** argv) {
         "applied %u rejected %u; faults %u\n",
         c.ranges_applied, c.ranges_rejected, c.ranges_invalid, c.mag_applied, c.mag_disturbed,
         c.mag_gated, c.acc_applied, c.acc_rejected, c.numerical_faults);
+    print_attitude(fr.attitude);
+    if (fr.attitude.samples > 0) {
+      ++att_trials;
+      att_sum.samples += fr.attitude.samples;
+      for (int u = 0; u < 2; ++u) {
+        att_sum.nees[u] += fr.attitude.nees[u];
+        for (int k = 0; k < 3; ++k) {
+          att_sum.rmse_deg[u][k] += fr.attitude.rmse_deg[u][k];
+          att_sum.sigma_deg[u][k] += fr.attitude.sigma_deg[u][k];
+        }
+      }
+    }
     print_rows(rows);
     if (sums.empty()) {
       sums = rows;
@@ -336,6 +362,17 @@ int cmd_eval_fusion(int argc, char** argv) {
     std::printf("mean over %zu trials (best below both on every axis in %d of them):\n",
                 trials.size(), wins);
     print_rows(sums);
+    if (att_trials > 0) {
+      const double inv = 1.0 / static_cast<double>(att_trials);
+      for (int u = 0; u < 2; ++u) {
+        att_sum.nees[u] *= inv;
+        for (int k = 0; k < 3; ++k) {
+          att_sum.rmse_deg[u][k] *= inv;
+          att_sum.sigma_deg[u][k] *= inv;
+        }
+      }
+      print_attitude(att_sum);
+    }
   }
   return 0;
 }

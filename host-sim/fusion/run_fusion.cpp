@@ -6,6 +6,8 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "bracelet/app/best_settings.hpp"
 #include "bracelet/kernels/arm_fusion_smoother.hpp"
 #include "bracelet/kernels/quaternion.hpp"
@@ -51,6 +53,43 @@ bool apply_best_setting(const std::string& name_value, const char* option,
   error = std::string(option) + " " + name_value +
           ": a switch takes 0 or 1, aux_period an integer 1..100";
   return false;
+}
+
+void AttitudeConsistencyAcc::add(int unit, const kernels::Quat<double>& q_true,
+                                 const kernels::Quat<double>& q_est, const Eigen::Matrix3d& P_att) {
+  // e = Log(q_true (x) q_est^*), the shorter way round.
+  k::Quat<double> d = k::quat_mul(q_true, k::quat_conj(q_est));
+  if (d(0) < 0) d = -d;
+  const double s = d.tail<3>().norm();
+  const V3 e =
+      s > 1e-12 ? V3(d.tail<3>() * (2.0 * std::atan2(s, d(0)) / s)) : V3(2.0 * d.tail<3>());
+  for (int a = 0; a < 3; ++a) {
+    e2_[unit][a] += e(a) * e(a);
+    var_[unit][a] += P_att(a, a);
+  }
+  ++n_[unit];
+  const Eigen::LLT<Eigen::Matrix3d> llt(P_att);
+  if (llt.info() == Eigen::Success) {
+    nees_[unit] += e.dot(llt.solve(e));
+    ++n_nees_[unit];
+  } else {
+    ++singular_;
+  }
+}
+
+AttitudeConsistency AttitudeConsistencyAcc::result() const {
+  constexpr double kDeg = 180.0 / M_PI;
+  AttitudeConsistency r;
+  r.samples = std::min(n_[0], n_[1]);
+  for (int u = 0; u < 2; ++u) {
+    if (n_[u] == 0) continue;
+    for (int a = 0; a < 3; ++a) {
+      r.rmse_deg[u][a] = kDeg * std::sqrt(e2_[u][a] / static_cast<double>(n_[u]));
+      r.sigma_deg[u][a] = kDeg * std::sqrt(var_[u][a] / static_cast<double>(n_[u]));
+    }
+    r.nees[u] = n_nees_[u] > 0 ? nees_[u] / static_cast<double>(n_nees_[u]) : 0.0;
+  }
+  return r;
 }
 
 bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
@@ -129,6 +168,9 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
   out.filtered.t_s.reserve(n);
   out.filtered.p_ua_m.reserve(n);
   out.filtered.p_fa_m.reserve(n);
+  // The attitude check needs one reference row per IMU sample (a simulated recording has it).
+  const bool check_attitude = rec.reference.size() == n;
+  AttitudeConsistencyAcc att;
   std::size_t j = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double t = rec.imu_ua[i].t_s;
@@ -153,11 +195,20 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
       records[i].P_post = f.state().P;
     }
     const auto pose = f.pose();
+    if (check_attitude) {
+      const k::ArmFusionNominal<double>& x = f.state().x;
+      const auto& P = f.state().P;
+      att.add(0, rec.reference[i].q_nav_ua, k::quat_mul(x.q_nav_ua, x.mount_ua),
+              P.block<3, 3>(k::ArmFusionIdx::kAttUa, k::ArmFusionIdx::kAttUa));
+      att.add(1, rec.reference[i].q_nav_fa, k::quat_mul(x.q_nav_fa, x.mount_fa),
+              P.block<3, 3>(k::ArmFusionIdx::kAttFa, k::ArmFusionIdx::kAttFa));
+    }
     out.filtered.t_s.push_back(t);
     out.filtered.p_ua_m.push_back(pose.unit_ua_m);
     out.filtered.p_fa_m.push_back(pose.unit_fa_m);
   }
   out.counters = f.state().counters;
+  out.attitude = att.result();
   out.final_state = f.state().x;
   if (opt.smooth) {
     std::vector<k::ArmFusionNominal<double>> xs(n);

@@ -22,8 +22,39 @@ struct FusionRunOptions {
   kernels::ArmFusionParams<double> params{};
 };
 
+/// How well the filter knows its own attitude error: per unit (0 = upper arm, 1 = forearm) the RMS
+/// of the nav-frame attitude error against the reference, the RMS of the filter's standard
+/// deviations of that error (the attitude blocks of P), and the mean normalised estimation error
+/// squared e^T P^-1 e (3 dof: about 3 for a consistent filter; larger: it is overconfident).
+struct AttitudeConsistency {
+  double rmse_deg[2][3] = {};
+  double sigma_deg[2][3] = {};
+  double nees[2] = {};
+  std::size_t samples = 0;  ///< 0: no reference to compare with
+};
+
+/// Accumulates AttitudeConsistency sample by sample. Error convention as the filter's:
+/// q_true = Exp(e) (x) q_est, e in the nav frame.
+class AttitudeConsistencyAcc {
+ public:
+  /// One sample of one unit (0 = upper arm, 1 = forearm); P_att: the 3 x 3 covariance of e [rad^2].
+  /// A P that is not positive definite adds to the RMS but not to the NEES (and is counted).
+  void add(int unit, const kernels::Quat<double>& q_true, const kernels::Quat<double>& q_est,
+           const Eigen::Matrix3d& P_att);
+  AttitudeConsistency result() const;
+  std::size_t singular() const { return singular_; }
+
+ private:
+  double e2_[2][3] = {}, var_[2][3] = {}, nees_[2] = {};
+  std::size_t n_[2] = {}, n_nees_[2] = {}, singular_ = 0;
+};
+
 struct FusionRunResult {
   sim::ArmEstimate filtered, smoothed;  ///< smoothed empty unless FusionRunOptions::smooth
+  /// The filtered attitude against reference.csv (samples 0 without one). The unit orientation is
+  /// q (x) q_m; with the mounting estimated its error also holds the mounting's, which the
+  /// attitude block of P does not.
+  AttitudeConsistency attitude;
   kernels::ArmFusionCounters counters;
   kernels::ArmFusionNominal<double> final_state;  ///< the filter's state after the last sample
 };

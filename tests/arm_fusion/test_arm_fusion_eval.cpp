@@ -160,4 +160,63 @@ TEST(ArmFusionEval, MagneticRampNeedsAReferenceAndNlosCountsItsOutliers) {
   EXPECT_NE(error.find("reference"), std::string::npos);
 }
 
+TEST(ArmFusionEval, AttitudeConsistencyOfAKnownError) {
+  namespace k = bracelet::kernels;
+  // q_true = Exp(e) (x) q_est with e = (0.01, -0.02, 0.005) rad, P = diag(s^2): the RMS is |e_i|,
+  // sigma s_i, NEES sum (e_i / s_i)^2 = 1 + 4 + 1 = 6.
+  const Eigen::Vector3d e(0.01, -0.02, 0.005), s(0.01, 0.01, 0.005);
+  const k::Quat<double> q_true = k::quat_normalized(k::Quat<double>(0.9, 0.1, -0.3, 0.2));
+  const double a = e.norm();
+  const k::Quat<double> exp_minus_e(std::cos(a / 2), -e.x() / a * std::sin(a / 2),
+                                    -e.y() / a * std::sin(a / 2), -e.z() / a * std::sin(a / 2));
+  const k::Quat<double> q_est = k::quat_mul(exp_minus_e, q_true);
+  fusion::AttitudeConsistencyAcc acc;
+  const Eigen::Matrix3d P = s.cwiseProduct(s).asDiagonal();
+  for (int i = 0; i < 10; ++i) {
+    acc.add(0, q_true, q_est, P);
+    acc.add(1, q_true, -q_true, P);  // the same rotation: no error
+  }
+  acc.add(1, q_true, q_true, Eigen::Matrix3d::Zero());  // not positive definite: RMS only
+  const fusion::AttitudeConsistency r = acc.result();
+  constexpr double kDeg = 180.0 / M_PI;
+  EXPECT_EQ(r.samples, 10u);
+  EXPECT_EQ(acc.singular(), 1u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.rmse_deg[0][i], std::abs(e(i)) * kDeg, 1e-9);
+    EXPECT_NEAR(r.sigma_deg[0][i], s(i) * kDeg, 1e-9);
+    EXPECT_NEAR(r.rmse_deg[1][i], 0.0, 1e-9);
+  }
+  EXPECT_NEAR(r.nees[0], 6.0, 1e-6);
+  EXPECT_NEAR(r.nees[1], 0.0, 1e-9);
+}
+
+// The filter's attitude covariance is honest on held-out trials: the mean NEES (3 dof, 3 expected)
+// stays at most 6 per unit over motions 1-3 of seed 21 (printed: 1.3 and 2.1). An overconfident
+// tuning fails this: mag_sigma = 0.03 with gyr_noise = 1e-3 prints 19.1 and 20.7.
+TEST(ArmFusionEval, AttitudeCovarianceIsNotOverconfident) {
+  for (const bool overconfident : {false, true}) {
+    double nees[2] = {};
+    for (int motion = 1; motion <= 3; ++motion) {
+      const Recording rec = sim::simulate(sim::paper_profile(), motion, 21);
+      fusion::FusionRunOptions opt;
+      if (overconfident) {
+        opt.params.mag_sigma_rad = 0.03;
+        opt.params.gyr_noise_rad_s_rt_hz = 1e-3;
+      }
+      fusion::FusionRunResult fr;
+      std::string error;
+      ASSERT_TRUE(fusion::run_fusion(rec, opt, fr, error)) << error;
+      EXPECT_EQ(fr.attitude.samples, rec.imu_ua.size());
+      for (int u = 0; u < 2; ++u) nees[u] += fr.attitude.nees[u] / 3.0;
+    }
+    for (int u = 0; u < 2; ++u) {
+      if (overconfident) {
+        EXPECT_GT(nees[u], 6.0) << "unit " << u;
+      } else {
+        EXPECT_LE(nees[u], 6.0) << "unit " << u;
+      }
+    }
+  }
+}
+
 }  // namespace
