@@ -95,16 +95,41 @@ void print_rows(const std::vector<Row>& rows) {
   }
 }
 
-/// "  best attitude ...": the filter's attitude error against its own standard deviations.
-void print_attitude(const fusion::AttitudeConsistency& a) {
+/// "  METHOD attitude ...": the attitude error, and for best against its own standard deviations.
+void print_attitude(const char* method, const fusion::AttitudeConsistency& a) {
   if (a.samples == 0) return;
-  std::printf("  best attitude, nav x y z [deg]:");
-  for (int u = 0; u < 2; ++u)
-    std::printf("%s %s error %.2f %.2f %.2f sigma %.2f %.2f %.2f NEES %.1f", u == 0 ? "" : ";",
-                u == 0 ? "upper_arm" : "forearm", a.rmse_deg[u][0], a.rmse_deg[u][1],
-                a.rmse_deg[u][2], a.sigma_deg[u][0], a.sigma_deg[u][1], a.sigma_deg[u][2],
-                a.nees[u]);
+  std::printf("  %s attitude, nav x y z [deg]:", method);
+  for (int u = 0; u < 2; ++u) {
+    std::printf("%s %s error %.2f %.2f %.2f", u == 0 ? "" : ";", u == 0 ? "upper_arm" : "forearm",
+                a.rmse_deg[u][0], a.rmse_deg[u][1], a.rmse_deg[u][2]);
+    if (a.has_covariance)
+      std::printf(" sigma %.2f %.2f %.2f NEES %.1f", a.sigma_deg[u][0], a.sigma_deg[u][1],
+                  a.sigma_deg[u][2], a.nees[u]);
+  }
   std::printf("\n");
+}
+
+/// Adds a trial's attitude figures to a running sum (divided by the count at the end).
+void add_attitude(fusion::AttitudeConsistency& sum, const fusion::AttitudeConsistency& a) {
+  sum.samples += a.samples;
+  sum.has_covariance = a.has_covariance;
+  for (int u = 0; u < 2; ++u) {
+    sum.nees[u] += a.nees[u];
+    for (int k = 0; k < 3; ++k) {
+      sum.rmse_deg[u][k] += a.rmse_deg[u][k];
+      sum.sigma_deg[u][k] += a.sigma_deg[u][k];
+    }
+  }
+}
+
+void scale_attitude(fusion::AttitudeConsistency& a, double f) {
+  for (int u = 0; u < 2; ++u) {
+    a.nees[u] *= f;
+    for (int k = 0; k < 3; ++k) {
+      a.rmse_deg[u][k] *= f;
+      a.sigma_deg[u][k] *= f;
+    }
+  }
 }
 
 /// best below imu_rk4 and uwb on every axis of both units.
@@ -262,7 +287,7 @@ int cmd_eval_fusion(int argc, char** argv) {
   bool first_json = true;
   int wins = 0;
   std::vector<Row> sums;
-  fusion::AttitudeConsistency att_sum;
+  fusion::AttitudeConsistency att_sum, rk4_att_sum;
   std::size_t att_trials = 0;
   for (Trial& t : trials) {
     if (mag_uT > 0 && !fusion::add_forearm_mag_ramp(t.rec, mag_uT, 5.0, 60.0, error)) {
@@ -270,6 +295,7 @@ int cmd_eval_fusion(int argc, char** argv) {
       return 1;
     }
     std::vector<Row> rows;
+    fusion::AttitudeConsistency rk4_att;
     for (sim::ArmMethod m : {sim::ArmMethod::kImuRk4, sim::ArmMethod::kUwb}) {
       sim::EvalOptions eo;
       eo.method = m;
@@ -281,6 +307,7 @@ int cmd_eval_fusion(int argc, char** argv) {
         std::fprintf(stderr, "eval-fusion: %s: %s\n", t.name.c_str(), error.c_str());
         return 1;
       }
+      if (m == sim::ArmMethod::kImuRk4) rk4_att = fusion::attitude_error(t.rec, est);
       rows.push_back(row);
     }
     fusion::FusionRunResult fr;
@@ -312,17 +339,12 @@ int cmd_eval_fusion(int argc, char** argv) {
         "applied %u rejected %u; faults %u\n",
         c.ranges_applied, c.ranges_rejected, c.ranges_invalid, c.mag_applied, c.mag_disturbed,
         c.mag_gated, c.acc_applied, c.acc_rejected, c.numerical_faults);
-    print_attitude(fr.attitude);
-    if (fr.attitude.samples > 0) {
+    print_attitude("imu_rk4", rk4_att);
+    print_attitude("best", fr.attitude);
+    if (fr.attitude.samples > 0 && rk4_att.samples > 0) {
       ++att_trials;
-      att_sum.samples += fr.attitude.samples;
-      for (int u = 0; u < 2; ++u) {
-        att_sum.nees[u] += fr.attitude.nees[u];
-        for (int k = 0; k < 3; ++k) {
-          att_sum.rmse_deg[u][k] += fr.attitude.rmse_deg[u][k];
-          att_sum.sigma_deg[u][k] += fr.attitude.sigma_deg[u][k];
-        }
-      }
+      add_attitude(att_sum, fr.attitude);
+      add_attitude(rk4_att_sum, rk4_att);
     }
     print_rows(rows);
     if (sums.empty()) {
@@ -362,16 +384,11 @@ int cmd_eval_fusion(int argc, char** argv) {
     std::printf("mean over %zu trials (best below both on every axis in %d of them):\n",
                 trials.size(), wins);
     print_rows(sums);
-    if (att_trials > 0) {
-      const double inv = 1.0 / static_cast<double>(att_trials);
-      for (int u = 0; u < 2; ++u) {
-        att_sum.nees[u] *= inv;
-        for (int k = 0; k < 3; ++k) {
-          att_sum.rmse_deg[u][k] *= inv;
-          att_sum.sigma_deg[u][k] *= inv;
-        }
-      }
-      print_attitude(att_sum);
+    if (att_trials == trials.size()) {
+      scale_attitude(att_sum, 1.0 / static_cast<double>(att_trials));
+      scale_attitude(rk4_att_sum, 1.0 / static_cast<double>(att_trials));
+      print_attitude("imu_rk4", rk4_att_sum);
+      print_attitude("best", att_sum);
     }
   }
   return 0;

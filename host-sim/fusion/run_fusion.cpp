@@ -56,19 +56,19 @@ bool apply_best_setting(const std::string& name_value, const char* option,
 }
 
 void AttitudeConsistencyAcc::add(int unit, const kernels::Quat<double>& q_true,
-                                 const kernels::Quat<double>& q_est, const Eigen::Matrix3d& P_att) {
+                                 const kernels::Quat<double>& q_est, const Eigen::Matrix3d* P_att) {
   // e = Log(q_true (x) q_est^*), the shorter way round.
   k::Quat<double> d = k::quat_mul(q_true, k::quat_conj(q_est));
   if (d(0) < 0) d = -d;
   const double s = d.tail<3>().norm();
   const V3 e =
       s > 1e-12 ? V3(d.tail<3>() * (2.0 * std::atan2(s, d(0)) / s)) : V3(2.0 * d.tail<3>());
-  for (int a = 0; a < 3; ++a) {
-    e2_[unit][a] += e(a) * e(a);
-    var_[unit][a] += P_att(a, a);
-  }
+  for (int a = 0; a < 3; ++a) e2_[unit][a] += e(a) * e(a);
   ++n_[unit];
-  const Eigen::LLT<Eigen::Matrix3d> llt(P_att);
+  if (P_att == nullptr) return;
+  ++n_cov_;
+  for (int a = 0; a < 3; ++a) var_[unit][a] += (*P_att)(a, a);
+  const Eigen::LLT<Eigen::Matrix3d> llt(*P_att);
   if (llt.info() == Eigen::Success) {
     nees_[unit] += e.dot(llt.solve(e));
     ++n_nees_[unit];
@@ -81,15 +81,28 @@ AttitudeConsistency AttitudeConsistencyAcc::result() const {
   constexpr double kDeg = 180.0 / M_PI;
   AttitudeConsistency r;
   r.samples = std::min(n_[0], n_[1]);
+  r.has_covariance = n_cov_ > 0;
   for (int u = 0; u < 2; ++u) {
     if (n_[u] == 0) continue;
     for (int a = 0; a < 3; ++a) {
       r.rmse_deg[u][a] = kDeg * std::sqrt(e2_[u][a] / static_cast<double>(n_[u]));
-      r.sigma_deg[u][a] = kDeg * std::sqrt(var_[u][a] / static_cast<double>(n_[u]));
+      if (r.has_covariance)
+        r.sigma_deg[u][a] = kDeg * std::sqrt(var_[u][a] / static_cast<double>(n_[u]));
     }
     r.nees[u] = n_nees_[u] > 0 ? nees_[u] / static_cast<double>(n_nees_[u]) : 0.0;
   }
   return r;
+}
+
+AttitudeConsistency attitude_error(const Recording& rec, const sim::ArmEstimate& est) {
+  const std::size_t n = est.q_nav_ua.size();
+  if (n == 0 || est.q_nav_fa.size() != n || rec.reference.size() != n) return {};
+  AttitudeConsistencyAcc acc;
+  for (std::size_t i = 0; i < n; ++i) {
+    acc.add(0, rec.reference[i].q_nav_ua, est.q_nav_ua[i], nullptr);
+    acc.add(1, rec.reference[i].q_nav_fa, est.q_nav_fa[i], nullptr);
+  }
+  return acc.result();
 }
 
 bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResult& out,
@@ -198,10 +211,10 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     if (check_attitude) {
       const k::ArmFusionNominal<double>& x = f.state().x;
       const auto& P = f.state().P;
-      att.add(0, rec.reference[i].q_nav_ua, k::quat_mul(x.q_nav_ua, x.mount_ua),
-              P.block<3, 3>(k::ArmFusionIdx::kAttUa, k::ArmFusionIdx::kAttUa));
-      att.add(1, rec.reference[i].q_nav_fa, k::quat_mul(x.q_nav_fa, x.mount_fa),
-              P.block<3, 3>(k::ArmFusionIdx::kAttFa, k::ArmFusionIdx::kAttFa));
+      const Eigen::Matrix3d P_ua = P.block<3, 3>(k::ArmFusionIdx::kAttUa, k::ArmFusionIdx::kAttUa);
+      const Eigen::Matrix3d P_fa = P.block<3, 3>(k::ArmFusionIdx::kAttFa, k::ArmFusionIdx::kAttFa);
+      att.add(0, rec.reference[i].q_nav_ua, k::quat_mul(x.q_nav_ua, x.mount_ua), &P_ua);
+      att.add(1, rec.reference[i].q_nav_fa, k::quat_mul(x.q_nav_fa, x.mount_fa), &P_fa);
     }
     out.filtered.t_s.push_back(t);
     out.filtered.p_ua_m.push_back(pose.unit_ua_m);

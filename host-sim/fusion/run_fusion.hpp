@@ -30,24 +30,30 @@ struct AttitudeConsistency {
   double rmse_deg[2][3] = {};
   double sigma_deg[2][3] = {};
   double nees[2] = {};
-  std::size_t samples = 0;  ///< 0: no reference to compare with
+  std::size_t samples = 0;      ///< 0: no reference to compare with
+  bool has_covariance = false;  ///< sigma_deg and nees hold values
 };
 
 /// Accumulates AttitudeConsistency sample by sample. Error convention as the filter's:
 /// q_true = Exp(e) (x) q_est, e in the nav frame.
 class AttitudeConsistencyAcc {
  public:
-  /// One sample of one unit (0 = upper arm, 1 = forearm); P_att: the 3 x 3 covariance of e [rad^2].
-  /// A P that is not positive definite adds to the RMS but not to the NEES (and is counted).
+  /// One sample of one unit (0 = upper arm, 1 = forearm); P_att: the 3 x 3 covariance of e [rad^2],
+  /// or null for an estimator without one (RMS error only; sigma and NEES stay 0). A P that is not
+  /// positive definite adds to the RMS but not to the NEES (and is counted).
   void add(int unit, const kernels::Quat<double>& q_true, const kernels::Quat<double>& q_est,
-           const Eigen::Matrix3d& P_att);
+           const Eigen::Matrix3d* P_att);
   AttitudeConsistency result() const;
   std::size_t singular() const { return singular_; }
 
  private:
   double e2_[2][3] = {}, var_[2][3] = {}, nees_[2] = {};
-  std::size_t n_[2] = {}, n_nees_[2] = {}, singular_ = 0;
+  std::size_t n_[2] = {}, n_nees_[2] = {}, n_cov_ = 0, singular_ = 0;
 };
+
+/// The attitude error of an estimate with orientations (ArmEstimate::q_nav_*) against the
+/// reference: RMS only. samples 0 when either is missing or their lengths differ.
+AttitudeConsistency attitude_error(const Recording& rec, const sim::ArmEstimate& est);
 
 struct FusionRunResult {
   sim::ArmEstimate filtered, smoothed;  ///< smoothed empty unless FusionRunOptions::smooth

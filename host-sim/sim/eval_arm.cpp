@@ -250,6 +250,8 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
       out.t_s.push_back(rec.imu_ua[i].t_s);
       out.p_ua_m.push_back(pose.unit_ua_m);
       out.p_fa_m.push_back(pose.unit_fa_m);
+      out.q_nav_ua.push_back(f.q_nav_ua());
+      out.q_nav_fa.push_back(f.q_nav_fa());
     }
     return true;
   }
@@ -298,6 +300,8 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
     out.t_s.push_back(t);
     out.p_ua_m.push_back(f.upper_arm().state().p_nav_m);
     out.p_fa_m.push_back(f.forearm().state().p_nav_m);
+    out.q_nav_ua.push_back(f.upper_arm().state().q_nav_body);
+    out.q_nav_fa.push_back(f.forearm().state().q_nav_body);
   }
   return true;
 }

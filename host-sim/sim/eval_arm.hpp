@@ -62,7 +62,9 @@ struct UwbFix {
 struct ArmEstimate {
   std::vector<double> t_s;
   std::vector<Eigen::Vector3d> p_ua_m, p_fa_m;  ///< unit positions, navigation frame
-  std::vector<UwbFix> uwb_ua, uwb_fa;           ///< the UWB tag fixes used
+  /// Unit orientations, scalar first (the IMU methods; empty for uwb).
+  std::vector<Eigen::Vector4d> q_nav_ua, q_nav_fa;
+  std::vector<UwbFix> uwb_ua, uwb_fa;  ///< the UWB tag fixes used
 };
 
 /// Tag positions from the ranges of one tag (time order). p0: the start of the EKF.

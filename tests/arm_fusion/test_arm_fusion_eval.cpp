@@ -173,10 +173,11 @@ TEST(ArmFusionEval, AttitudeConsistencyOfAKnownError) {
   fusion::AttitudeConsistencyAcc acc;
   const Eigen::Matrix3d P = s.cwiseProduct(s).asDiagonal();
   for (int i = 0; i < 10; ++i) {
-    acc.add(0, q_true, q_est, P);
-    acc.add(1, q_true, -q_true, P);  // the same rotation: no error
+    acc.add(0, q_true, q_est, &P);
+    acc.add(1, q_true, -q_true, &P);  // the same rotation: no error
   }
-  acc.add(1, q_true, q_true, Eigen::Matrix3d::Zero());  // not positive definite: RMS only
+  const Eigen::Matrix3d zero = Eigen::Matrix3d::Zero();
+  acc.add(1, q_true, q_true, &zero);  // not positive definite: RMS only
   const fusion::AttitudeConsistency r = acc.result();
   constexpr double kDeg = 180.0 / M_PI;
   EXPECT_EQ(r.samples, 10u);
@@ -188,6 +189,16 @@ TEST(ArmFusionEval, AttitudeConsistencyOfAKnownError) {
   }
   EXPECT_NEAR(r.nees[0], 6.0, 1e-6);
   EXPECT_NEAR(r.nees[1], 0.0, 1e-9);
+  EXPECT_TRUE(r.has_covariance);
+
+  // Without a covariance: the RMS only.
+  fusion::AttitudeConsistencyAcc plain;
+  for (int u = 0; u < 2; ++u) plain.add(u, q_true, q_est, nullptr);
+  const fusion::AttitudeConsistency p = plain.result();
+  EXPECT_FALSE(p.has_covariance);
+  EXPECT_NEAR(p.rmse_deg[1][1], std::abs(e(1)) * kDeg, 1e-9);
+  EXPECT_EQ(p.sigma_deg[1][1], 0.0);
+  EXPECT_EQ(p.nees[1], 0.0);
 }
 
 // The filter's attitude covariance is honest on held-out trials: the mean NEES (3 dof, 3 expected)
