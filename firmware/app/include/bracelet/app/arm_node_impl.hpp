@@ -447,14 +447,10 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         const bool mount_on = best_.params().estimate_mount;
         const kernels::Mat3<T> c_ua = kernels::quat_to_rotmat(q[0]),
                                c_fa = kernels::quat_to_rotmat(q[1]);
-        V3 o_ua = params_.arm.upper_arm.offset_m;
-        V3 o_el(T(0), T(0), -params_.arm.upper_arm_length_m);
-        V3 o_fa = params_.arm.forearm.offset_m;
-        if (mount_on) {
-          o_ua = kernels::fusion_seg_in_unit(xb.mount_ua, o_ua);
-          o_el = kernels::fusion_seg_in_unit(xb.mount_ua, o_el);
-          o_fa = kernels::fusion_seg_in_unit(xb.mount_fa, o_fa);
-        }
+        const kernels::FusionLevers<T> lev = kernels::fusion_unit_levers(params_.arm, xb, mount_on);
+        const V3& o_ua = lev.ua_m;
+        const V3& o_el = lev.elbow_m;
+        const V3& o_fa = lev.fa_m;
         const V3 r_ua = c_ua * o_ua;
         const V3 r_el = c_ua * o_el;
         const V3 r_fa = c_fa * o_fa;

@@ -511,6 +511,28 @@ inline Vec3<T> fusion_seg_in_unit(const Quat<T>& q_m, const Vec3<T>& v_seg) {
   return quat_rotate(quat_conj(q_m), v_seg);
 }
 
+/// The segment-fixed lever vectors of the chain, in the unit frames: the upper-arm unit's offset
+/// from the shoulder, the elbow from the shoulder ([0 0 -L_ua]) and the forearm unit's offset from
+/// the elbow; rotated into the units through the mountings (M^T o) when with_mount. The one place
+/// the range model, the chain's linear acceleration and the node's position variance take them.
+template <typename T>
+struct FusionLevers {
+  Vec3<T> ua_m, elbow_m, fa_m;
+};
+
+template <typename T>
+inline FusionLevers<T> fusion_unit_levers(const ArmParams<T>& arm, const ArmFusionNominal<T>& x,
+                                          bool with_mount) {
+  FusionLevers<T> l{arm.upper_arm.offset_m, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m),
+                    arm.forearm.offset_m};
+  if (with_mount) {
+    l.ua_m = fusion_seg_in_unit(x.mount_ua, l.ua_m);
+    l.elbow_m = fusion_seg_in_unit(x.mount_ua, l.elbow_m);
+    l.fa_m = fusion_seg_in_unit(x.mount_fa, l.fa_m);
+  }
+  return l;
+}
+
 /// Range from `tag` to `anchor` (index 0..3) a time `age_s` before the state's time, the segment
 /// orientations rotated back by the bias-corrected body rates w = gyr - b over age_s.
 /// r = |tag - a| + c[tag][anchor]; tag = s + g e + C_ua' v_ua (upper arm) or
@@ -540,13 +562,9 @@ inline FusionScalarModel<T> fusion_range_model(
   Vec3<T> p = x.shoulder_nav_m;
   if (with_girdle) p += x.girdle_m_per_rad * elevation;
   // Lever vectors in the (back-rotated) unit frames; o_*: their segment-fixed parts.
-  Vec3<T> o_ua = tag == Segment::kUpperArm ? arm.upper_arm.offset_m
-                                           : Vec3<T>(T(0), T(0), -arm.upper_arm_length_m);
-  Vec3<T> o_fa = arm.forearm.offset_m;
-  if (with_mount) {
-    o_ua = fusion_seg_in_unit(x.mount_ua, o_ua);
-    o_fa = fusion_seg_in_unit(x.mount_fa, o_fa);
-  }
+  const FusionLevers<T> lev = fusion_unit_levers(arm, x, with_mount);
+  const Vec3<T>& o_ua = tag == Segment::kUpperArm ? lev.ua_m : lev.elbow_m;
+  const Vec3<T>& o_fa = lev.fa_m;
   Vec3<T> v_ua, v_fa = Vec3<T>::Zero();
   if (tag == Segment::kUpperArm) {
     v_ua = o_ua + arm.upper_arm.tag_offset_m;
@@ -935,21 +953,14 @@ class ArmFusion {
   Vec3<T> predicted_linear_acc(Segment seg) const {
     const State& s = state_;
     // The levers in the unit frames (through the mounting when it is estimated).
-    Vec3<T> o_ua = arm_.upper_arm.offset_m;
-    Vec3<T> o_e(T(0), T(0), -arm_.upper_arm_length_m);
-    Vec3<T> o_fa = arm_.forearm.offset_m;
-    if (params_.estimate_mount) {
-      o_ua = fusion_seg_in_unit(s.x.mount_ua, o_ua);
-      o_e = fusion_seg_in_unit(s.x.mount_ua, o_e);
-      o_fa = fusion_seg_in_unit(s.x.mount_fa, o_fa);
-    }
-    const Vec3<T> r_ua = quat_rotate(s.x.q_nav_ua, o_ua);
+    const FusionLevers<T> lev = fusion_unit_levers(arm_, s.x, params_.estimate_mount);
+    const Vec3<T> r_ua = quat_rotate(s.x.q_nav_ua, lev.ua_m);
     auto point_acc = [](const Vec3<T>& w, const Vec3<T>& dw, const Vec3<T>& r) {
       return Vec3<T>(dw.cross(r) + w.cross(Vec3<T>(w.cross(r))));
     };
     if (seg == Segment::kUpperArm) return point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_ua);
-    const Vec3<T> r_e = quat_rotate(s.x.q_nav_ua, o_e);
-    const Vec3<T> r_fa = quat_rotate(s.x.q_nav_fa, o_fa);
+    const Vec3<T> r_e = quat_rotate(s.x.q_nav_ua, lev.elbow_m);
+    const Vec3<T> r_fa = quat_rotate(s.x.q_nav_fa, lev.fa_m);
     return Vec3<T>(point_acc(s.w_nav_ua_rad_s, s.dw_nav_ua_rad_s2, r_e) +
                    point_acc(s.w_nav_fa_rad_s, s.dw_nav_fa_rad_s2, r_fa));
   }
