@@ -14,6 +14,7 @@
 #include "armnode/summary.hpp"
 #include "commands.hpp"
 #include "fusion/run_fusion.hpp"
+#include "io/cli.hpp"
 #include "io/text_file.hpp"
 #include "sim/simulator.hpp"
 
@@ -201,9 +202,7 @@ int cmd_bundle_motions(int argc, char** argv) {
     } else if (a == "--profile" && i + 1 < argc) {
       profile_name = argv[++i];
     } else if (a == "--seed" && i + 1 < argc) {
-      char* end = nullptr;
-      seed = std::strtoull(argv[++i], &end, 10);
-      if (*end != '\0') {
+      if (!parse_u64(argv[++i], seed)) {
         std::fprintf(stderr, "bundle-motions: --seed '%s': not a non-negative integer\n", argv[i]);
         return 2;
       }
@@ -225,11 +224,12 @@ int cmd_bundle_motions(int argc, char** argv) {
     return 2;
   }
   for (const std::string& ms : split_commas(motions)) {
-    const int m = std::atoi(ms.c_str());
-    if (m < 1 || m > 3) {
+    long motion = 0;
+    if (!parse_integer(ms.c_str(), motion) || motion < 1 || motion > 3) {
       std::fprintf(stderr, "bundle-motions: --motions: '%s' is not 1, 2 or 3\n", ms.c_str());
       return 2;
     }
+    const int m = static_cast<int>(motion);
     Recording rec = sim::simulate(profile, m, seed);
     const std::string d = out_dir + "/motion" + std::to_string(m);
     std::string error;

@@ -3,12 +3,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
 #include "fusion/run_fusion.hpp"
+#include "io/cli.hpp"
 #include "sim/eval_arm.hpp"
 #include "sim/recording.hpp"
 #include "sim/simulator.hpp"
@@ -17,30 +17,11 @@ namespace bracelet::hostsim {
 
 namespace {
 
-bool parse_list(const char* s, std::vector<long>& out) {
-  out.clear();
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    char* end = nullptr;
-    const long v = std::strtol(item.c_str(), &end, 10);
-    if (item.empty() || *end != '\0' || v < 0) return false;
-    out.push_back(v);
-  }
-  return !out.empty();
-}
-
-bool parse_num(const char* s, double& v) {
-  char* end = nullptr;
-  v = std::strtod(s, &end);
-  return end != s && *end == '\0' && std::isfinite(v);
-}
-
 /// --sim-set NAME=VALUE: a setting of the simulated profile (units as in simulator.hpp).
 bool set_sim(sim::SimProfile& p, const std::string& kv, std::string& error) {
   const auto eq = kv.find('=');
   double v = 0;
-  if (eq == std::string::npos || !parse_num(kv.c_str() + eq + 1, v)) {
+  if (eq == std::string::npos || !parse_number(kv.c_str() + eq + 1, v)) {
     error = "--sim-set '" + kv + "': expected NAME=NUMBER";
     return false;
   }
@@ -188,14 +169,14 @@ int cmd_eval_fusion(int argc, char** argv) {
     } else if (a == "--profile" && has) {
       profile = argv[++i];
     } else if ((a == "--motions" || a == "--seeds") && has) {
-      if (!parse_list(argv[++i], a == "--motions" ? motions : seeds)) {
+      if (!parse_u64_list(argv[++i], a == "--motions" ? motions : seeds)) {
         std::fprintf(stderr, "eval-fusion: %s '%s': a comma-separated list of integers\n",
                      a.c_str(), argv[i]);
         return 2;
       }
     } else if ((a == "--nlos" || a == "--nlos-max" || a == "--mag-disturbance") && has) {
       double v = 0;
-      if (!parse_num(argv[++i], v) || v < 0) {
+      if (!parse_number(argv[++i], v) || v < 0) {
         std::fprintf(stderr, "eval-fusion: %s '%s': not a non-negative number\n", a.c_str(),
                      argv[i]);
         return 2;

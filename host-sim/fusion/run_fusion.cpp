@@ -11,6 +11,7 @@
 #include "bracelet/app/best_settings.hpp"
 #include "bracelet/kernels/arm_fusion_smoother.hpp"
 #include "bracelet/kernels/quaternion.hpp"
+#include "io/cli.hpp"
 
 namespace bracelet::hostsim::fusion {
 
@@ -33,10 +34,7 @@ bool apply_best_setting(const std::string& name_value, const char* option,
   const auto eq = name_value.find('=');
   const std::string name = name_value.substr(0, eq == std::string::npos ? 0 : eq);
   double v = 0;
-  char* end = nullptr;
-  if (eq != std::string::npos) v = std::strtod(name_value.c_str() + eq + 1, &end);
-  if (eq == std::string::npos || name.empty() || end == name_value.c_str() + eq + 1 ||
-      *end != '\0' || !std::isfinite(v)) {
+  if (eq == std::string::npos || name.empty() || !parse_number(name_value.c_str() + eq + 1, v)) {
     error = std::string(option) + " '" + name_value + "': expected NAME=NUMBER";
     return false;
   }

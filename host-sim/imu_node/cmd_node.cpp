@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "imu_node/node_run.hpp"
+#include "io/cli.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/broad_error.hpp"
 #include "orient/run_orientation.hpp"
@@ -79,9 +80,7 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
     auto number = [&](double& dst) {
       const char* v = value();
       if (!v) return false;
-      char* end = nullptr;
-      dst = std::strtod(v, &end);
-      if (end == v || *end || !(dst >= 0.0)) {
+      if (!parse_number(v, dst) || !(dst >= 0.0)) {
         std::fprintf(stderr, "%s: %s '%s' is not a non-negative number\n", cmd, s.c_str(), v);
         return false;
       }

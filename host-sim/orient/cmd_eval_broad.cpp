@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "io/imu_recording.hpp"
 #include "io/json.hpp"
 #include "orient/broad_error.hpp"
@@ -107,9 +108,8 @@ int cmd_eval_broad(int argc, char** argv) {
     } else if (a == "--beta" || a == "--beta-grid") {
       betas.clear();
       for (const std::string& b : split(value(), ',')) {
-        char* end = nullptr;
-        const double v = std::strtod(b.c_str(), &end);
-        if (end == b.c_str() || *end || !(v >= 0)) {
+        double v = 0;
+        if (!parse_number(b.c_str(), v) || !(v >= 0)) {
           std::fprintf(stderr, "eval-broad: gain '%s' is not a non-negative number\n", b.c_str());
           return 2;
         }
@@ -119,8 +119,7 @@ int cmd_eval_broad(int argc, char** argv) {
       six_d = true;
     } else if (a == "--rate") {
       const std::string v = value();
-      rate_hz = std::strtod(v.c_str(), nullptr);
-      if (!(rate_hz > 0)) {
+      if (!parse_number(v.c_str(), rate_hz) || !(rate_hz > 0)) {
         std::fprintf(stderr, "eval-broad: --rate '%s' is not a positive number\n", v.c_str());
         return 2;
       }

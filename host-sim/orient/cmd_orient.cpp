@@ -5,6 +5,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/run_orientation.hpp"
 
@@ -60,9 +61,7 @@ int cmd_orient(int argc, char** argv) {
       }
     } else if (a == "--beta") {
       const char* v = value("--beta");
-      char* end = nullptr;
-      opt.beta_rad_s = std::strtod(v, &end);
-      if (end == v || *end || !(opt.beta_rad_s >= 0.0)) {
+      if (!parse_number(v, opt.beta_rad_s) || !(opt.beta_rad_s >= 0.0)) {
         std::fprintf(stderr, "orient: --beta '%s' is not a non-negative number\n", v);
         return 2;
       }

@@ -16,6 +16,7 @@
 #include "bracelet/kernels/madgwick.hpp"
 #include "bracelet/kernels/quaternion.hpp"
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "io/imu_recording.hpp"
 
 namespace bracelet::hostsim {
@@ -26,21 +27,26 @@ int cmd_synth_orient(int argc, char** argv) {
   unsigned seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto num = [&]() {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "synth-orient: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return std::strtod(argv[++i], nullptr);
-    };
-    if (a == "--out" && i + 1 < argc) {
+    const bool has = i + 1 < argc;
+    if ((a == "--seconds" || a == "--rate" || a == "--seed") && !has) {
+      std::fprintf(stderr, "synth-orient: %s needs a value\n", a.c_str());
+      return 2;
+    }
+    if (a == "--out" && has) {
       out = argv[++i];
-    } else if (a == "--seconds") {
-      seconds = num();
-    } else if (a == "--rate") {
-      rate = num();
+    } else if (a == "--seconds" || a == "--rate") {
+      if (!parse_number(argv[++i], a == "--seconds" ? seconds : rate)) {
+        std::fprintf(stderr, "synth-orient: %s '%s' is not a number\n", a.c_str(), argv[i]);
+        return 2;
+      }
     } else if (a == "--seed") {
-      seed = static_cast<unsigned>(num());
+      std::uint64_t v = 0;
+      if (!parse_u64(argv[++i], v) || v > 0xffffffffu) {
+        std::fprintf(stderr, "synth-orient: --seed '%s' is not an integer in 0..4294967295\n",
+                     argv[i]);
+        return 2;
+      }
+      seed = static_cast<unsigned>(v);
     } else if (a == "--help" || a == "-h") {
       std::printf(
           "usage: host-sim synth-orient --out DIR [--seconds S=60] [--rate HZ=100] [--seed N=1]\n"

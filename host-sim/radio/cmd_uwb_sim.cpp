@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "radio/radio_sim.hpp"
 #include "trace/recording.hpp"
 #include "trace/trace.hpp"
@@ -47,38 +48,41 @@ int cmd_uwb_sim(int argc, char** argv) {
   std::string trace_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto num = [&](const char* name) -> double {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "uwb-sim: %s needs a value\n", name);
-        std::exit(2);
-      }
-      char* end = nullptr;
-      const double v = std::strtod(argv[++i], &end);
-      if (!end || *end || !std::isfinite(v)) {
-        std::fprintf(stderr, "uwb-sim: %s: '%s' is not a number\n", name, argv[i]);
-        std::exit(2);
-      }
-      return v;
+    struct Number {
+      const char* name;
+      double* value;
     };
+    const Number numbers[] = {
+        {"--distance", &distance}, {"--tag-ppm", &tag_ppm}, {"--anchor-ppm", &anchor_ppm},
+        {"--noise", &noise},       {"--loss", &loss},       {"--nlos", &nlos}};
+    const Number* number = nullptr;
+    for (const Number& n : numbers)
+      if (a == n.name) number = &n;
+    const bool counted = a == "--rounds" || a == "--seed";
+    if ((number != nullptr || counted) && i + 1 >= argc) {
+      std::fprintf(stderr, "uwb-sim: %s needs a value\n", a.c_str());
+      return 2;
+    }
     if (a == "--help" || a == "-h") {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (a == "--rounds") {
-      rounds = static_cast<int>(num("--rounds"));
-    } else if (a == "--seed") {
-      seed = static_cast<std::uint64_t>(num("--seed"));
-    } else if (a == "--distance") {
-      distance = num("--distance");
-    } else if (a == "--tag-ppm") {
-      tag_ppm = num("--tag-ppm");
-    } else if (a == "--anchor-ppm") {
-      anchor_ppm = num("--anchor-ppm");
-    } else if (a == "--noise") {
-      noise = num("--noise");
-    } else if (a == "--loss") {
-      loss = num("--loss");
-    } else if (a == "--nlos") {
-      nlos = num("--nlos");
+    } else if (number != nullptr) {
+      if (!parse_number(argv[++i], *number->value)) {
+        std::fprintf(stderr, "uwb-sim: %s: '%s' is not a number\n", a.c_str(), argv[i]);
+        return 2;
+      }
+    } else if (counted) {
+      std::uint64_t v = 0;
+      if (!parse_u64(argv[++i], v) || (a == "--rounds" && v > 1000000000u)) {
+        std::fprintf(stderr, "uwb-sim: %s: '%s' is not an integer%s\n", a.c_str(), argv[i],
+                     a == "--rounds" ? " in 0..1000000000" : " >= 0");
+        return 2;
+      }
+      if (a == "--rounds") {
+        rounds = static_cast<int>(v);
+      } else {
+        seed = v;
+      }
     } else if (a == "--trace") {
       if (i + 1 >= argc) {
         std::fprintf(stderr, "uwb-sim: --trace needs a path\n");

@@ -5,23 +5,14 @@
 #include <string>
 
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "sim/eval_arm.hpp"
 #include "sim/recording.hpp"
 #include "sim/simulator.hpp"
 
 namespace bracelet::hostsim {
 
-namespace {
-
-bool parse_u64(const char* s, std::uint64_t& v) {
-  char* end = nullptr;
-  const unsigned long long x = std::strtoull(s, &end, 10);
-  if (end == s || *end != '\0' || s[0] == '-') return false;
-  v = x;
-  return true;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 int cmd_simulate(int argc, char** argv) {
   const char* usage =
@@ -129,9 +120,8 @@ int cmd_eval_arm(int argc, char** argv) {
         return 2;
       }
     } else if ((a == "--still" || a == "--beta") && has) {
-      char* end = nullptr;
-      const double v = std::strtod(argv[++i], &end);
-      if (end == argv[i] || *end != '\0' || !(v >= 0)) {
+      double v = 0;
+      if (!parse_number(argv[++i], v) || !(v >= 0)) {
         std::fprintf(stderr, "eval-arm: %s '%s': not a non-negative number\n", a.c_str(), argv[i]);
         return 2;
       }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "uwb/range_source.hpp"
 #include "uwb/rcv_data.hpp"
 #include "uwb/uwb_run.hpp"
@@ -207,10 +208,8 @@ int cmd_uwb_rcv(int argc, char** argv) {
         return 2;
       }
       const std::string v = argv[++i];
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !(std::abs(x) < 1e3) ||
-          (x < 0.0 && a != "--pw-ref")) {
+      double x = 0;
+      if (!parse_number(v.c_str(), x) || !(std::abs(x) < 1e3) || (x < 0.0 && a != "--pw-ref")) {
         std::fprintf(stderr, "uwb-rcv: %s: '%s' is not a number in [0, 1000)\n", a.c_str(),
                      v.c_str());
         return 2;
@@ -234,9 +233,8 @@ int cmd_uwb_rcv(int argc, char** argv) {
       } else if (v == "none") {
         opt.bias = UwbBiasMode::kNone;
       } else {
-        char* end = nullptr;
-        const double b = std::strtod(v.c_str(), &end);
-        if (end == v.c_str() || *end != '\0' || !(b > -5.0 && b < 5.0)) {
+        double b = 0;
+        if (!parse_number(v.c_str(), b) || !(b > -5.0 && b < 5.0)) {
           std::fprintf(stderr, "uwb-rcv: --bias: '%s' is not calib, none or metres in (-5, 5)\n",
                        v.c_str());
           return 2;

@@ -10,6 +10,7 @@
 
 #include "bracelet/kernels/uwb_ekf.hpp"
 #include "commands.hpp"
+#include "io/cli.hpp"
 #include "uwb/range_source.hpp"
 #include "uwb/uwb_run.hpp"
 
@@ -65,9 +66,8 @@ int cmd_uwb_static(int argc, char** argv) {
       return 2;
     }
     const std::string v = argv[++i];
-    char* end = nullptr;
-    const double d = std::strtod(v.c_str(), &end);
-    const bool num = end != v.c_str() && *end == '\0' && std::isfinite(d);
+    double d = 0;
+    const bool num = parse_number(v.c_str(), d);
     if (a == "--source") {
       if (v == "direct") {
         source = nullptr;
