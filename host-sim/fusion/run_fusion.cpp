@@ -211,8 +211,8 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
       const auto& P = f.state().P;
       const Eigen::Matrix3d P_ua = P.block<3, 3>(k::ArmFusionIdx::kAttUa, k::ArmFusionIdx::kAttUa);
       const Eigen::Matrix3d P_fa = P.block<3, 3>(k::ArmFusionIdx::kAttFa, k::ArmFusionIdx::kAttFa);
-      att.add(0, rec.reference[i].q_nav_ua, k::quat_mul(x.q_nav_ua, x.mount_ua), &P_ua);
-      att.add(1, rec.reference[i].q_nav_fa, k::quat_mul(x.q_nav_fa, x.mount_fa), &P_fa);
+      att.add(0, rec.reference[i].q_nav_ua, x.q_nav_ua, &P_ua);
+      att.add(1, rec.reference[i].q_nav_fa, x.q_nav_fa, &P_fa);
     }
     out.filtered.t_s.push_back(t);
     out.filtered.p_ua_m.push_back(pose.unit_ua_m);

@@ -57,9 +57,8 @@ AttitudeConsistency attitude_error(const Recording& rec, const sim::ArmEstimate&
 
 struct FusionRunResult {
   sim::ArmEstimate filtered, smoothed;  ///< smoothed empty unless FusionRunOptions::smooth
-  /// The filtered attitude against reference.csv (samples 0 without one). The unit orientation is
-  /// q (x) q_m; with the mounting estimated its error also holds the mounting's, which the
-  /// attitude block of P does not.
+  /// The filtered attitude against reference.csv (samples 0 without one). The filter's q is the
+  /// unit's orientation (the gyro's; the segment's is q (x) q_m^*), as the reference's is.
   AttitudeConsistency attitude;
   kernels::ArmFusionCounters counters;
   kernels::ArmFusionNominal<double> final_state;  ///< the filter's state after the last sample
