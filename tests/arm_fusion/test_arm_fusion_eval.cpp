@@ -230,4 +230,24 @@ TEST(ArmFusionEval, AttitudeCovarianceIsNotOverconfident) {
   }
 }
 
+// With the mounting estimated (paper-real, the human-subject settings) the filter's q is still the
+// unit's orientation: mean NEES over motions 1-3 of seed 21 printed 3.2 and 5.4; compared as
+// q (x) q_m (the segment's rotated on by the mounting once more) it was 10.4 and 17.5.
+TEST(ArmFusionEval, AttitudeCheckWithTheMountingEstimated) {
+  sim::SimProfile p;
+  ASSERT_TRUE(sim::profile_by_name("paper-real", p));
+  double nees[2] = {};
+  for (int motion = 1; motion <= 3; ++motion) {
+    const Recording rec = sim::simulate(p, motion, 21);
+    fusion::FusionRunOptions opt;
+    ASSERT_EQ(bracelet::app::set_best_human_subject(opt.params), bracelet::app::BestSetStatus::kOk);
+    ASSERT_TRUE(opt.params.estimate_mount);
+    fusion::FusionRunResult fr;
+    std::string error;
+    ASSERT_TRUE(fusion::run_fusion(rec, opt, fr, error)) << error;
+    for (int u = 0; u < 2; ++u) nees[u] += fr.attitude.nees[u] / 3.0;
+  }
+  for (int u = 0; u < 2; ++u) EXPECT_LE(nees[u], 8.0) << "unit " << u;
+}
+
 }  // namespace
