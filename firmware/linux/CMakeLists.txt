@@ -16,6 +16,16 @@ function(bracelet_linux_program)
   if(TARGET bracelet_hal_linux)
     add_executable(bracelet ${dir}/main.cpp)
     target_link_libraries(bracelet PRIVATE bracelet_linux_node bracelet_hal_linux bracelet_warnings)
+    if(BRACELET_BUILD_TESTS)
+      # The command line's own checks (the configuration's are in tests/targets): a count that
+      # is not digits stops the program with exit code 2 and names the option.
+      foreach(bad "-1" "5x" "")
+        add_test(NAME "BraceletCli.MaxTicks[${bad}]"
+                 COMMAND bracelet --config /nonexistent --max-ticks "${bad}")
+        set_tests_properties("BraceletCli.MaxTicks[${bad}]" PROPERTIES
+                             PASS_REGULAR_EXPRESSION "--max-ticks '${bad}' is not a count")
+      endforeach()
+    endif()
   else()
     message(STATUS "firmware/linux: no Linux HAL backends (libgpiod): `bracelet` not built")
   endif()

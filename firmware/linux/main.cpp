@@ -11,6 +11,7 @@
 // SIGINT/SIGTERM end the loop after the current tick; the output and the trace are then closed
 // (the trace with its `end` line, so host-sim replay accepts it). Exit: 0 ok, 1 runtime error
 // (device, init, write), 2 usage or configuration error.
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -198,10 +199,14 @@ int main(int argc, char** argv) {
       else if (a == "--record")
         record_path = v;
       else {
+        // Digits only: strtoull alone takes "-1" for 2^64 - 1 and " 5" for 5.
+        bool digits = *v != '\0';
+        for (const char* c = v; *c != '\0'; ++c) digits = digits && *c >= '0' && *c <= '9';
         char* end = nullptr;
-        max_ticks = std::strtoull(v, &end, 10);
-        if (!*v || *end) {
-          std::fprintf(stderr, "bracelet: --max-ticks '%s' is not a number\n", v);
+        errno = 0;
+        if (digits) max_ticks = std::strtoull(v, &end, 10);
+        if (!digits || errno == ERANGE) {
+          std::fprintf(stderr, "bracelet: --max-ticks '%s' is not a count 0..2^64-1\n", v);
           return 2;
         }
       }
