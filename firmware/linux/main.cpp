@@ -202,9 +202,8 @@ int main(int argc, char** argv) {
         // Digits only: strtoull alone takes "-1" for 2^64 - 1 and " 5" for 5.
         bool digits = *v != '\0';
         for (const char* c = v; *c != '\0'; ++c) digits = digits && *c >= '0' && *c <= '9';
-        char* end = nullptr;
         errno = 0;
-        if (digits) max_ticks = std::strtoull(v, &end, 10);
+        if (digits) max_ticks = std::strtoull(v, nullptr, 10);
         if (!digits || errno == ERANGE) {
           std::fprintf(stderr, "bracelet: --max-ticks '%s' is not a count 0..2^64-1\n", v);
           return 2;

@@ -55,12 +55,7 @@ bool apply_best_setting(const std::string& name_value, const char* option,
 
 void AttitudeConsistencyAcc::add(int unit, const kernels::Quat<double>& q_true,
                                  const kernels::Quat<double>& q_est, const Eigen::Matrix3d* P_att) {
-  // e = Log(q_true (x) q_est^*), the shorter way round.
-  k::Quat<double> d = k::quat_mul(q_true, k::quat_conj(q_est));
-  if (d(0) < 0) d = -d;
-  const double s = d.tail<3>().norm();
-  const V3 e =
-      s > 1e-12 ? V3(d.tail<3>() * (2.0 * std::atan2(s, d(0)) / s)) : V3(2.0 * d.tail<3>());
+  const V3 e = k::fusion_quat_log(k::quat_mul(q_true, k::quat_conj(q_est)));  // the filter's (-)
   for (int a = 0; a < 3; ++a) e2_[unit][a] += e(a) * e(a);
   ++n_[unit];
   if (P_att == nullptr) return;

@@ -39,11 +39,10 @@ bool parse_u64(const char* s, std::uint64_t& out) {
   if (starts_blank(s)) return false;
   for (const char* c = s; *c != '\0'; ++c)
     if (*c < '0' || *c > '9') return false;
-  char* end = nullptr;
+  static_assert(sizeof(unsigned long long) == sizeof(std::uint64_t), "strtoull is 64 bits");
   errno = 0;
-  const unsigned long long v = std::strtoull(s, &end, 10);
-  if (*end != '\0' || errno == ERANGE || v > std::numeric_limits<std::uint64_t>::max())
-    return false;
+  const unsigned long long v = std::strtoull(s, nullptr, 10);  // digits only: all of s is read
+  if (errno == ERANGE) return false;
   out = static_cast<std::uint64_t>(v);
   return true;
 }

@@ -46,15 +46,15 @@ int cmd_uwb_sim(int argc, char** argv) {
   std::uint64_t seed = 1;
   double distance = 10.0, tag_ppm = 20.0, anchor_ppm = 20.0, noise = 0.0, loss = 0.0, nlos = 0.0;
   std::string trace_path;
+  struct Number {
+    const char* name;
+    double* value;
+  };
+  const Number numbers[] = {
+      {"--distance", &distance}, {"--tag-ppm", &tag_ppm}, {"--anchor-ppm", &anchor_ppm},
+      {"--noise", &noise},       {"--loss", &loss},       {"--nlos", &nlos}};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    struct Number {
-      const char* name;
-      double* value;
-    };
-    const Number numbers[] = {
-        {"--distance", &distance}, {"--tag-ppm", &tag_ppm}, {"--anchor-ppm", &anchor_ppm},
-        {"--noise", &noise},       {"--loss", &loss},       {"--nlos", &nlos}};
     const Number* number = nullptr;
     for (const Number& n : numbers)
       if (a == n.name) number = &n;

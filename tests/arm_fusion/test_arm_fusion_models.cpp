@@ -451,6 +451,20 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
   }
 }
 
+TEST(ArmFusionModels, QuatLogInvertsExpForEitherSign) {
+  // Against axis_angle (not fusion_quat_exp alone): 0.9 rad about (1, 2, -1) is that vector.
+  const V3 axis = V3(1, 2, -1).normalized();
+  const Q4 q = axis_angle(V3(1, 2, -1), 0.9);
+  EXPECT_LT((k::fusion_quat_log<double>(q) - 0.9 * axis).norm(), 1e-12);
+  EXPECT_LT((k::fusion_quat_log<double>(Q4(-q)) - 0.9 * axis).norm(), 1e-12);
+  // Past pi the shorter way: 2 pi - 3.5 rad about -axis.
+  const Q4 far = axis_angle(V3(1, 2, -1), 3.5);
+  EXPECT_LT((k::fusion_quat_log<double>(far) + (2 * M_PI - 3.5) * axis).norm(), 1e-12);
+  const V3 phi(0.3, -0.2, 0.5);
+  EXPECT_LT((k::fusion_quat_log<double>(k::fusion_quat_exp<double>(phi)) - phi).norm(), 1e-8);
+  EXPECT_EQ(k::fusion_quat_log<double>(Q4(1, 0, 0, 0)), V3::Zero());
+}
+
 TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0, 1);

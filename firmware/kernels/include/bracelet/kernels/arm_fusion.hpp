@@ -413,6 +413,17 @@ inline T fusion_atan2(T y, T x) {
   return y < T(0) ? -a : a;
 }
 
+/// Log of a unit quaternion as a rotation vector [rad], the inverse of fusion_quat_exp: the shorter
+/// way round (q and -q give the same vector), by atan2 of |v| and w (exact for any angle below pi).
+template <typename T>
+inline Vec3<T> fusion_quat_log(const Quat<T>& q) {
+  const T sign = q(0) < T(0) ? T(-1) : T(1);
+  const Vec3<T> v(q(1) * sign, q(2) * sign, q(3) * sign);
+  const T n = norm(v);
+  if (!(n > T(0))) return Vec3<T>(Vec3<T>::Zero());
+  return Vec3<T>(v * (T(2) * fusion_atan2(n, T(q(0) * sign)) / n));
+}
+
 /// x (+) dx: the error state injected into the nominal state.
 template <typename T>
 inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const FusionVec<T>& dx) {
@@ -449,13 +460,7 @@ inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusio
   using I = ArmFusionIdx;
   FusionVec<T> dx;
   auto att = [](const Quat<T>& qa, const Quat<T>& qb) {
-    Quat<T> e = quat_mul(qa, quat_conj(qb));
-    if (e(0) < T(0)) e = -e;
-    // Log by atan2 of |v| and w (exact for any angle below pi).
-    const Vec3<T> v(e(1), e(2), e(3));
-    const T n = norm(v);
-    if (!(n > T(0))) return Vec3<T>(Vec3<T>::Zero());
-    return Vec3<T>(v * (T(2) * fusion_atan2(n, e(0)) / n));
+    return fusion_quat_log(quat_mul(qa, quat_conj(qb)));
   };
   dx.template segment<3>(I::kAttUa) = att(a.q_nav_ua, b.q_nav_ua);
   dx.template segment<3>(I::kAttFa) = att(a.q_nav_fa, b.q_nav_fa);
