@@ -47,27 +47,29 @@ JointAngles motion_angles(const MotionParams& m, double t_s) {
       a.sh_rot_rad = e * (30.0 * std::sin(ph + M_PI / 3.0)) * kDeg;
       a.el_flex_rad = e * (55.0 + 45.0 * std::sin(ph - M_PI / 4.0)) * kDeg;
       a.sh_flex_rad = e * 10.0 * kDeg;
+      a.el_pron_rad = e * m.pronation_deg * std::sin(ph + M_PI / 6.0) * kDeg;
       break;
     default:  // 3: shoulder flexion/extension, internal/external rotation, elbow flexion/extension
       a.sh_flex_rad = e * (40.0 + 35.0 * std::sin(ph)) * kDeg;
       a.sh_rot_rad = e * (25.0 * std::sin(ph + M_PI / 2.0)) * kDeg;
       a.el_flex_rad = e * (60.0 + 45.0 * std::sin(ph + M_PI / 4.0)) * kDeg;
       a.sh_abd_rad = e * 10.0 * kDeg;
+      a.el_pron_rad = e * m.pronation_deg * std::sin(ph - M_PI / 3.0) * kDeg;
       break;
   }
   return a;
 }
 
-void joint_orientations(const JointAngles& a, Eigen::Vector4d& q_nav_ua,
-                        Eigen::Vector4d& q_nav_fa) {
+void joint_orientations(const JointAngles& a, Eigen::Vector4d& q_nav_ua, Eigen::Vector4d& q_nav_fa,
+                        const ElbowAxes& axes) {
   namespace k = kernels;
   const Eigen::Vector3d ex = Eigen::Vector3d::UnitX(), ey = Eigen::Vector3d::UnitY(),
                         ez = Eigen::Vector3d::UnitZ();
   const k::Quat<double> qf = quat_axis_angle(ex, a.sh_flex_rad),
                         qa = quat_axis_angle(-ey, a.sh_abd_rad),
                         qr = quat_axis_angle(ez, a.sh_rot_rad),
-                        qe = quat_axis_angle(ex, a.el_flex_rad),
-                        qp = quat_axis_angle(ez, a.el_pron_rad);
+                        qe = quat_axis_angle(axes.flexion_ua, a.el_flex_rad),
+                        qp = quat_axis_angle(axes.pronation_fa, a.el_pron_rad);
   q_nav_ua = k::quat_mul(k::quat_mul(qf, qa), qr);
   q_nav_fa = k::quat_mul(k::quat_mul(q_nav_ua, qe), qp);
 }

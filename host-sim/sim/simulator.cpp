@@ -30,6 +30,7 @@ enum Stream : std::uint64_t {
   kStreamUwbFa,
   kStreamMount,
   kStreamTissue,
+  kStreamWorn,
 };
 
 std::uint64_t splitmix64(std::uint64_t x) {
@@ -101,11 +102,76 @@ class World {
   World(const SimProfile& p, int motion, std::uint64_t seed) : p_(p) {
     m_ = p.motion;
     m_.motion = motion;
+    m_.pronation_deg = p.options.pronation_deg;
     Rng r(seed, kStreamMount);
     for (int i = 0; i < 2; ++i)
       mount_[i] = quat_from_rotvec(r.normal3(p.options.mounting_error_sigma_deg * kDeg));
     Rng t(seed, kStreamTissue);
     for (double& ph : tissue_phase_) ph = 2.0 * M_PI * t.uniform();
+    // As worn (body frame: the subject facing +y, right arm, x lateral), then the whole body turned
+    // by the facing yaw; the segment frames equal the navigation frame in the hanging pose.
+    const SimOptions& o = p.options;
+    Rng w(seed, kStreamWorn);
+    const double facing = o.facing_random ? 2.0 * M_PI * w.uniform() : 0.0;
+    const double carrying = (o.carrying_angle_min_deg +
+                             (o.carrying_angle_max_deg - o.carrying_angle_min_deg) * w.uniform()) *
+                            kDeg;
+    yaw_ = quat_axis_angle(V3::UnitZ(), facing);
+    // The forearm's line in extension: -z turned laterally (+x) by the carrying angle about the
+    // forward axis; the pronation axis along it, the flexion axis tilted by half of it.
+    const Q4 carry = quat_axis_angle(V3::UnitY(), -carrying);
+    axes_body_.flexion_ua =
+        k::quat_rotate<double>(quat_axis_angle(V3::UnitY(), -carrying / 2.0), V3::UnitX());
+    axes_body_.pronation_fa = k::quat_rotate<double>(carry, V3::UnitZ());
+    Q4 mount_body[2];
+    V3 offset_body[2] = {p.arm.upper_arm.offset_m, p.arm.forearm.offset_m};
+    for (int i = 0; i < 2; ++i) {
+      const double turn = o.mount_turn_random ? 2.0 * M_PI * w.uniform() : 0.0;
+      V3 axis = V3(w.normal(), w.normal(), w.normal());
+      if (axis.norm() < 1e-9) axis = V3::UnitX();
+      const Q4 tilt = quat_axis_angle(axis.normalized(), o.mount_tilt_deg * kDeg);
+      const Q4 line = i == 0 ? Q4(1, 0, 0, 0) : carry;  // the segment's line
+      const Q4 turn_q = quat_axis_angle(V3::UnitZ(), turn);
+      mount_body[i] = k::quat_mul<double>(k::quat_mul<double>(line, turn_q), tilt);
+      offset_body[i] = k::quat_rotate<double>(k::quat_mul<double>(line, turn_q), offset_body[i]);
+    }
+    for (int i = 0; i < 2; ++i) {
+      // q_nav_unit = yaw q_seg_body mount_body = (yaw q_seg_body yaw^*) (yaw mount_body).
+      mount_[i] = k::quat_mul<double>(k::quat_mul<double>(yaw_, mount_body[i]), mount_[i]);
+      offset_seg_[i] = k::quat_rotate<double>(yaw_, offset_body[i]);
+    }
+    facing_rad_ = facing;
+    carrying_rad_ = carrying;
+  }
+
+  /// The arm as the recording's arm.json gives it: the unit offsets in the segment frames.
+  kernels::ArmParams<double> arm_nominal() const {
+    kernels::ArmParams<double> a = p_.arm;
+    a.upper_arm.offset_m = offset_seg_[0];
+    a.forearm.offset_m = offset_seg_[1];
+    return a;
+  }
+
+  /// What the simulator knows and a filter is not given (arm.json "truth").
+  Json truth() const {
+    auto vec = [](const Eigen::VectorXd& v) {
+      Json a = Json::array();
+      for (Eigen::Index i = 0; i < v.size(); ++i) a.push(Json::number(v(i)));
+      return a;
+    };
+    Json t = Json::object();
+    t.set("mount_ua_q_seg_unit", vec(mount_[0]));
+    t.set("mount_fa_q_seg_unit", vec(mount_[1]));
+    // The axes in the unit frames: C(q_m)^T (segment-frame axis).
+    const V3 j1 = k::quat_rotate<double>(k::quat_conj<double>(mount_[0]),
+                                         k::quat_rotate<double>(yaw_, axes_body_.flexion_ua));
+    const V3 j2 = k::quat_rotate<double>(k::quat_conj<double>(mount_[1]),
+                                         k::quat_rotate<double>(yaw_, axes_body_.pronation_fa));
+    t.set("elbow_axis_ua", vec(j1));
+    t.set("pronation_axis_fa", vec(j2));
+    t.set("facing_deg", Json::number(facing_rad_ / kDeg));
+    t.set("carrying_angle_deg", Json::number(carrying_rad_ / kDeg));
+    return t;
   }
 
   double envelope(double t) const {
@@ -122,11 +188,14 @@ class World {
                                               0.8 * std::sin(2 * M_PI * 0.17 * t + 1.0),
                                               0.3 * std::sin(2 * M_PI * 0.31 * t + 2.0));
     Q4 q_seg[2];
-    joint_orientations(motion_angles(m_, t), q_seg[0], q_seg[1]);
+    joint_orientations(motion_angles(m_, t), q_seg[0], q_seg[1], axes_body_);
+    for (Q4& q : q_seg)
+      q = k::quat_mul<double>(k::quat_mul<double>(yaw_, q), k::quat_conj<double>(yaw_));
     if (p_.options.shoulder_girdle_m_per_rad > 0) {
       const V3 humerus = k::quat_rotate<double>(q_seg[0], V3(0, 0, -1));
       const double elevation = std::acos(std::clamp(-humerus.z(), -1.0, 1.0));
-      s.shoulder += p_.options.shoulder_girdle_m_per_rad * elevation * V3(0, 0.3, 1.0).normalized();
+      s.shoulder += p_.options.shoulder_girdle_m_per_rad * elevation *
+                    k::quat_rotate<double>(yaw_, V3(0, 0.3, 1.0).normalized());
     }
     s.elbow = s.shoulder + k::quat_rotate<double>(q_seg[0], V3(0, 0, -arm.upper_arm_length_m));
     const double e = envelope(t);
@@ -140,7 +209,7 @@ class World {
       const Q4 wob =
           quat_axis_angle(V3::UnitZ(), e * p_.options.soft_tissue_deg * kDeg * std::sin(w + ph[3]));
       const V3 joint = i == 0 ? s.shoulder : s.elbow;
-      s.p_unit[i] = joint + k::quat_rotate<double>(q_seg[i], V3(mount.offset_m + d));
+      s.p_unit[i] = joint + k::quat_rotate<double>(q_seg[i], V3(offset_seg_[i] + d));
       s.q_unit[i] = k::quat_mul<double>(k::quat_mul<double>(q_seg[i], mount_[i]), wob);
       s.p_tag[i] = s.p_unit[i] + k::quat_rotate<double>(s.q_unit[i], mount.tag_offset_m);
     }
@@ -167,8 +236,12 @@ class World {
  private:
   SimProfile p_;
   MotionParams m_;
-  Q4 mount_[2];
+  Q4 mount_[2];  ///< q_seg_unit: the units' orientations in their segments' frames
   double tissue_phase_[8] = {};
+  Q4 yaw_ = Q4(1, 0, 0, 0);  ///< the subject's facing (body -> navigation)
+  ElbowAxes axes_body_;      ///< the elbow's axes, body frame
+  V3 offset_seg_[2];         ///< unit offsets, segment frames
+  double facing_rad_ = 0, carrying_rad_ = 0;
 };
 
 double fmt_round(double v, double res) {
@@ -237,6 +310,17 @@ bool profile_by_name(const std::string& name, SimProfile& out) {
     out.options.shoulder_girdle_m_per_rad = 0.05;
     return true;
   }
+  if (name == "worn" || name == "worn-real") {
+    if (name == "worn-real") profile_by_name("paper-real", out);
+    out.name = name;
+    out.options.mount_turn_random = true;
+    out.options.mount_tilt_deg = 5.0;
+    out.options.facing_random = true;
+    out.options.carrying_angle_min_deg = 10.0;
+    out.options.carrying_angle_max_deg = 15.0;
+    out.options.pronation_deg = 30.0;
+    return true;
+  }
   if (name == "ideal") {
     out.name = name;
     out.gyro = TriadErrors{};
@@ -255,7 +339,7 @@ Recording simulate(const SimProfile& p, int motion, std::uint64_t seed) {
   const World world(p, motion, seed);
   Recording rec;
   for (int i = 0; i < 4; ++i) rec.anchors.push_back(RecAnchor{i + 1, p.anchors_m[i]});
-  rec.arm = p.arm;
+  rec.arm = world.arm_nominal();
 
   const double dt = 1.0 / p.imu_rate_hz;
   const auto n =
@@ -337,6 +421,17 @@ Recording simulate(const SimProfile& p, int motion, std::uint64_t seed) {
   rec.arm_extra.set("motion", Json::number(motion));
   rec.arm_extra.set("seed", Json::number(static_cast<double>(seed)));
   rec.arm_extra.set("still_s", Json::number(world.motion().still_s));
+  rec.arm_extra.set("truth", world.truth());
+  if (p.options.write_axes) {
+    const Json t = world.truth();
+    for (int k = 0; k < 2; ++k) {
+      const Json* v = t.find(k == 0 ? "elbow_axis_ua" : "pronation_axis_fa");
+      Eigen::Vector3d a;
+      for (int i = 0; i < 3; ++i) a(i) = v->items()[static_cast<std::size_t>(i)].as_number();
+      (k == 0 ? rec.elbow_axis_ua : rec.pronation_axis_fa) = a.normalized();
+    }
+    rec.has_axes = true;
+  }
   return rec;
 }
 

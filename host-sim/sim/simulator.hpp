@@ -70,6 +70,26 @@ struct SimOptions {
   /// much per radian of arm elevation [m/rad] (choice, of the order of the scapulohumeral rhythm's
   /// several cm at 90 deg elevation). The rigid model's fixed shoulder does not know it.
   double shoulder_girdle_m_per_rad = 0;
+  // ---- As worn (the `worn` profile): what a person who straps the units on and stands anywhere
+  // in the room does, and what a hinge-and-pronation elbow looks like in the units' frames.
+  /// Each unit turned about its segment's long axis by U(0, 360) deg (a bracelet sits however it
+  /// sits); its position offset turns with it about the segment's axis.
+  bool mount_turn_random = false;
+  /// ... and then tilted by this angle about a uniformly random axis [deg].
+  double mount_tilt_deg = 0;
+  /// The subject faces U(0, 360) deg about the vertical instead of +y (north); every body-fixed
+  /// direction (motion, unit offsets, girdle) turns with it. The segment frames still equal the
+  /// navigation frame in the hanging pose, as the recording format defines them.
+  bool facing_random = false;
+  /// The carrying angle: the forearm deviates laterally from the upper arm's line in extension by
+  /// U(min, max) [deg] (10-15 deg in adults); the forearm unit and the pronation axis follow the
+  /// forearm's line, the flexion axis is tilted by half of it.
+  double carrying_angle_min_deg = 0, carrying_angle_max_deg = 0;
+  /// Pronation/supination amplitude in motions 2 and 3 [deg] (the paper's motions have none).
+  double pronation_deg = 0;
+  /// arm.json gives the elbow's true axes (elbow_axis_ua, pronation_axis_fa): a recording whose
+  /// author measured them, for the filters' priors.
+  bool write_axes = false;
 };
 
 struct SimProfile {
@@ -89,11 +109,17 @@ struct SimProfile {
 /// The `paper` profile (see METHODS.md "Simulation" for every value and its source).
 SimProfile paper_profile();
 /// Looks a profile up by name ("paper", "paper-real": paper plus mounting error, soft tissue,
-/// shoulder-girdle motion and shoulder sway, "ideal": no sensor errors). False for an unknown name.
+/// shoulder-girdle motion and shoulder sway, "ideal": no sensor errors, "worn": paper with the
+/// units strapped on as they come (turned about the segment, 5 deg off), the subject facing any
+/// way, a 10-15 deg carrying angle and 30 deg of pronation in motions 2 and 3, "worn-real": worn
+/// with paper-real's soft tissue, girdle and sway). False for an unknown name.
 bool profile_by_name(const std::string& name, SimProfile& out);
 
 /// Simulates one trial. The recording holds the anchors, arm, IMU, UWB and the reference (unit
-/// poses).
+/// poses); arm.json's extra key "truth" holds what the simulator knows and a filter must not be
+/// given: the mountings (q_seg_unit, scalar first), the elbow's flexion axis in the upper-arm
+/// unit's frame and the pronation axis in the forearm unit's frame, the facing and the carrying
+/// angle.
 Recording simulate(const SimProfile& profile, int motion, std::uint64_t seed);
 
 }  // namespace bracelet::hostsim::sim
