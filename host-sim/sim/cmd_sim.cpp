@@ -77,14 +77,19 @@ int cmd_simulate(int argc, char** argv) {
 
 int cmd_eval_arm(int argc, char** argv) {
   const char* usage =
-      "usage: host-sim eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb\n"
+      "usage: host-sim eval-arm DIR --method "
+      "imu_euler|imu_rk4|imu_uwb|imu_uwb_literal|imu_uwb_corrected|uwb\n"
       "       [--init-from-reference] [--uwb-solver ekf|lsq] [--still S] [--beta B] [--fixes "
       "LIST]\n"
+      "       [--no-mount-calibration | --mount-truth]\n"
       "Runs one arm method at kernel level on a recording folder and prints the per-axis position\n"
       "RMSE (cm) of both units against reference.csv. --uwb-solver lsq: own minimal "
       "multilateration\n"
-      "instead of the UWB EKF. --still S: gyro bias from the first S seconds (default 2, 0 = "
-      "none).\n";
+      "instead of the UWB EKF. The still start (arm hanging, segment frames = navigation frame)\n"
+      "gives the gyro biases and the mountings: --still S its length (default: arm.json's\n"
+      "still_s, else detected, at least 1 s). --no-mount-calibration: sensor frame = segment\n"
+      "frame (the paper's assumption); --mount-truth: the simulator's own mountings (arm.json\n"
+      "truth), the known-mounting comparison.\n";
   std::string dir;
   sim::EvalOptions opt;
   bool have_method = false;
@@ -109,6 +114,10 @@ int cmd_eval_arm(int argc, char** argv) {
       opt.fixes_override = true;
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
+    } else if (a == "--no-mount-calibration") {
+      opt.mount = sim::MountSource::kNone;
+    } else if (a == "--mount-truth") {
+      opt.mount = sim::MountSource::kTruth;
     } else if (a == "--uwb-solver" && has) {
       const std::string s = argv[++i];
       if (s == "ekf") {
@@ -154,11 +163,16 @@ int cmd_eval_arm(int argc, char** argv) {
     return 1;
   }
   std::printf(
-      "eval-arm %s: method %s%s, uwb %s, %zu samples\n", dir.c_str(),
-      sim::arm_method_name(opt.method), opt.init_from_reference ? " (init from reference)" : "",
+      "eval-arm %s: method %s%s, uwb %s, %zu samples, still start %.2f s (%s), mounting %s\n",
+      dir.c_str(), sim::arm_method_name(opt.method),
+      opt.init_from_reference ? " (init from reference)" : "",
       opt.uwb_solver == sim::UwbSolver::kLsq || !sim::uwb_ekf_available() ? "lsq (own fallback)"
                                                                           : "UwbPaperEkf",
-      r.samples);
+      r.samples, est.start.window_s, est.start.window_source,
+      opt.mount == sim::MountSource::kNone    ? "none (sensor = segment)"
+      : opt.mount == sim::MountSource::kTruth ? "known (truth)"
+      : opt.init_from_reference               ? "from the reference's first pose"
+                                              : "from the still start");
   std::printf("  unit       RMSE x [cm]  y [cm]  z [cm]\n");
   std::printf("  forearm    %9.2f %7.2f %7.2f\n", r.fa_cm[0], r.fa_cm[1], r.fa_cm[2]);
   std::printf("  upper_arm  %9.2f %7.2f %7.2f\n", r.ua_cm[0], r.ua_cm[1], r.ua_cm[2]);

@@ -57,7 +57,7 @@ bool uwb_ekf_available() {
 
 bool parse_arm_method(const std::string& s, ArmMethod& m) {
   for (ArmMethod x : {ArmMethod::kImuEuler, ArmMethod::kImuRk4, ArmMethod::kImuUwb,
-                      ArmMethod::kImuUwbCorrected, ArmMethod::kUwb}) {
+                      ArmMethod::kImuUwbLiteral, ArmMethod::kImuUwbCorrected, ArmMethod::kUwb}) {
     if (s == arm_method_name(x)) {
       m = x;
       return true;
@@ -74,6 +74,8 @@ const char* arm_method_name(ArmMethod m) {
       return "imu_rk4";
     case ArmMethod::kImuUwb:
       return "imu_uwb";
+    case ArmMethod::kImuUwbLiteral:
+      return "imu_uwb_literal";
     case ArmMethod::kImuUwbCorrected:
       return "imu_uwb_corrected";
     case ArmMethod::kUwb:
@@ -193,9 +195,15 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
     return false;
   }
   const double dt = rec.imu_ua.size() > 1 ? rec.imu_ua[1].t_s - rec.imu_ua[0].t_s : 0.01;
-  const k::ArmParams<double>& arm = rec.arm;
+  StartOptions so;
+  so.mount = opt.mount;
+  so.init_from_reference = opt.init_from_reference;
+  so.still_s = opt.still_s;
+  if (!calibrate_start(rec, so, out.start, error)) return false;
+  const StartCalibration& cal = out.start;
+  const k::ArmParams<double> arm = arm_with_mounts(rec, cal);
 
-  // Initial pose.
+  // Initial pose: the units' orientations (the reference's, or the still start's).
   k::Quat<double> q_ua = k::quat_identity<double>(), q_fa = k::quat_identity<double>();
   V3 p_ua, p_fa;
   if (opt.init_from_reference) {
@@ -204,19 +212,13 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
     p_ua = rec.reference.front().p_ua_m;
     p_fa = rec.reference.front().p_fa_m;
   } else {
-    const double w = std::max(opt.still_s, dt);
-    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_ua, w, ImuField::kAcc),
-                                 imu_start_mean(rec.imu_ua, w, ImuField::kMag), q_ua);
-    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_fa, w, ImuField::kAcc),
-                                 imu_start_mean(rec.imu_fa, w, ImuField::kMag), q_fa);
-    const auto pose = k::arm_forward(arm, q_ua, q_fa);
+    k::quat_from_acc_mag<double>(cal.ua.acc_m_s2, cal.ua.mag_uT, q_ua);
+    k::quat_from_acc_mag<double>(cal.fa.acc_m_s2, cal.fa.mag_uT, q_fa);
+    const auto pose = k::arm_forward_units(arm, q_ua, q_fa);
     p_ua = pose.unit_ua_m;
     p_fa = pose.unit_fa_m;
   }
-  const V3 bias_ua =
-      opt.still_s > 0 ? imu_start_mean(rec.imu_ua, opt.still_s, ImuField::kGyr) : V3::Zero();
-  const V3 bias_fa =
-      opt.still_s > 0 ? imu_start_mean(rec.imu_fa, opt.still_s, ImuField::kGyr) : V3::Zero();
+  const V3 bias_ua = cal.ua.gyr_rad_s, bias_fa = cal.fa.gyr_rad_s;
 
   k::MadgwickParams<double> mp;
   mp.sample_period_s = dt;
@@ -229,6 +231,7 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
   out.p_ua_m.reserve(n);
   out.p_fa_m.reserve(n);
   const bool uses_uwb = opt.method == ArmMethod::kUwb || opt.method == ArmMethod::kImuUwb ||
+                        opt.method == ArmMethod::kImuUwbLiteral ||
                         opt.method == ArmMethod::kImuUwbCorrected;
   if (uses_uwb) {
     const V3 t_ua = p_ua + k::quat_rotate(q_ua, arm.upper_arm.tag_offset_m);
@@ -278,8 +281,9 @@ bool run_arm_method(const Recording& rec, const EvalOptions& opt, ArmEstimate& o
   prm.madgwick = mp;
   prm.gyr_bias_ua_rad_s = bias_ua;
   prm.gyr_bias_fa_rad_s = bias_fa;
-  prm.fixes =
-      opt.method == ArmMethod::kImuUwb ? k::ImuUwbFixes::paper() : k::ImuUwbFixes::corrected();
+  prm.fixes = opt.method == ArmMethod::kImuUwb          ? k::ImuUwbFixes::as_run()
+              : opt.method == ArmMethod::kImuUwbLiteral ? k::ImuUwbFixes::paper()
+                                                        : k::ImuUwbFixes::corrected();
   if (opt.fixes_override) prm.fixes = opt.fixes;
   k::ImuUwbArm<double> f(arm, prm);
   f.reset(p_ua, q_ua, p_fa, q_fa);

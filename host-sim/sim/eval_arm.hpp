@@ -10,11 +10,12 @@
 #include <Eigen/Core>
 
 #include "bracelet/kernels/imu_uwb.hpp"
+#include "sim/calibration.hpp"
 #include "sim/recording.hpp"
 
 namespace bracelet::hostsim::sim {
 
-enum class ArmMethod { kImuEuler, kImuRk4, kImuUwb, kImuUwbCorrected, kUwb };
+enum class ArmMethod { kImuEuler, kImuRk4, kImuUwb, kImuUwbCorrected, kUwb, kImuUwbLiteral };
 
 /// "none", "all" or a comma list of rotate_about_shoulder, forearm_through_elbow, true_jacobian,
 /// position_process_noise, full_rank_p0, tag_lever_arm. False (error set) for an unknown name.
@@ -24,7 +25,7 @@ bool parse_fixes(const std::string& list, kernels::ImuUwbFixes& fixes, std::stri
 /// to kLsq (own minimal multilateration).
 bool uwb_ekf_available();
 
-/// "imu_euler", "imu_rk4", "imu_uwb", "imu_uwb_corrected", "uwb".
+/// "imu_euler", "imu_rk4", "imu_uwb", "imu_uwb_literal", "imu_uwb_corrected", "uwb".
 bool parse_arm_method(const std::string& s, ArmMethod& m);
 const char* arm_method_name(ArmMethod m);
 
@@ -39,13 +40,15 @@ struct EvalOptions {
   /// motion capture); otherwise orientation from the mean accelerometer/magnetometer of the still
   /// period and positions from the arm model.
   bool init_from_reference = false;
-  /// Gyro bias (eq. 28's b) = mean gyro over the first still_s seconds [s], for every IMU method; 0
-  /// = none.
-  double still_s = 2.0;
+  /// The still start (calibration.hpp): its length [s] (0: arm.json's still_s, else detected),
+  /// and where the mountings come from. Gyro bias (eq. 28's b) = its mean gyro, for every IMU
+  /// method.
+  double still_s = 0;
+  MountSource mount = MountSource::kCalibrate;
   /// Madgwick beta [rad/s] for every IMU method (kernel default when < 0).
   double beta_rad_s = -1.0;
   UwbSolver uwb_solver = UwbSolver::kPaperEkf;
-  /// imu_uwb / imu_uwb_corrected with exactly these fixes instead of the method's own set (for the
+  /// imu_uwb* with exactly these fixes instead of the method's own set (for the
   /// fix-by-fix analysis); see parse_fixes().
   bool fixes_override = false;
   kernels::ImuUwbFixes fixes{};
@@ -65,6 +68,7 @@ struct ArmEstimate {
   /// Unit orientations, scalar first (the IMU methods; empty for uwb).
   std::vector<Eigen::Vector4d> q_nav_ua, q_nav_fa;
   std::vector<UwbFix> uwb_ua, uwb_fa;  ///< the UWB tag fixes used
+  StartCalibration start;              ///< the still start and the mountings used
 };
 
 /// Tag positions from the ranges of one tag (time order). p0: the start of the EKF.

@@ -282,10 +282,36 @@ bool read_arm(const std::string& path, Recording& rec, std::string& error) {
         !json_vec3(*u, "tag_offset_m", ctx, m.tag_offset_m, error))
       return false;
   }
+  const bool has_j1 = j.find("elbow_axis_ua") != nullptr,
+             has_j2 = j.find("pronation_axis_fa") != nullptr;
+  if (has_j1 != has_j2) {
+    error = path + ": 'elbow_axis_ua' and 'pronation_axis_fa' go together (one is missing)";
+    return false;
+  }
+  if (has_j1) {
+    for (const char* key : {"elbow_axis_ua", "pronation_axis_fa"}) {
+      Eigen::Vector3d v;
+      if (!json_vec3(j, key, path, v, error)) return false;
+      if (!(v.norm() > 0.5 && v.norm() < 2.0)) {
+        error = path + ": '" + key + "' must be a unit vector (its norm is " + fmt(v.norm()) + ")";
+        return false;
+      }
+      (std::string(key) == "elbow_axis_ua" ? rec.elbow_axis_ua : rec.pronation_axis_fa) =
+          v.normalized();
+    }
+    rec.has_axes = true;
+  }
+  const Json* still = j.find("still_s");
+  if (still != nullptr &&
+      (!still->is_number() || !(still->as_number() >= 0) || !(still->as_number() < 3600))) {
+    error = path + ": 'still_s' must be a number of seconds in [0, 3600)";
+    return false;
+  }
   rec.arm_extra = Json::object();
   for (const auto& kv : j.members()) {
     if (kv.first != "shoulder_nominal_m" && kv.first != "upper_arm_length_m" &&
-        kv.first != "forearm_length_m" && kv.first != "units")
+        kv.first != "forearm_length_m" && kv.first != "units" && kv.first != "elbow_axis_ua" &&
+        kv.first != "pronation_axis_fa")
       rec.arm_extra.set(kv.first, kv.second);
   }
   return true;
@@ -317,6 +343,10 @@ bool write_anchors_arm(const std::string& dir, const Recording& rec, std::string
     units.set(name, u);
   }
   arm.set("units", units);
+  if (rec.has_axes) {
+    arm.set("elbow_axis_ua", vec_json(rec.elbow_axis_ua));
+    arm.set("pronation_axis_fa", vec_json(rec.pronation_axis_fa));
+  }
   if (rec.arm_extra.is_object())
     for (const auto& kv : rec.arm_extra.members()) arm.set(kv.first, kv.second);
   return write_text(dir + "/arm.json", arm.dump(2) + "\n", error);

@@ -6,6 +6,8 @@
 //   frame) imu_forearm.csv      same uwb_upper_arm.csv    t_s,anchor,range_m              (time
 //   order) uwb_forearm.csv      same reference.csv        optional: t_s, ua_x..ua_z, ua_qw..ua_qz,
 //   fa_x..fa_z, fa_qw..fa_qz, [more ignored]
+// arm.json's optional keys: still_s (the still start's length), elbow_axis_ua and
+// pronation_axis_fa (the elbow's axes in the unit frames, priors).
 // The reader checks every row and names file:line and column on the first problem.
 #pragma once
 
@@ -47,6 +49,12 @@ struct Recording {
   std::vector<RecImuRow> imu_ua, imu_fa;
   std::vector<RecRangeRow> uwb_ua, uwb_fa;
   std::vector<RecRefRow> reference;  ///< empty without reference.csv
+  /// arm.json's optional elbow axes (unit vectors in the unit frames: the flexion axis in the
+  /// upper-arm unit's, the pronation axis in the forearm unit's): priors for the filters that
+  /// estimate them, not a truth. has_axes false when arm.json gives none.
+  bool has_axes = false;
+  Eigen::Vector3d elbow_axis_ua = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d pronation_axis_fa = Eigen::Vector3d::UnitZ();
   /// Extra arm.json members (the simulator writes profile, seed, motion, settings); an object or
   /// null.
   Json arm_extra;

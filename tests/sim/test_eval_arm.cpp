@@ -1,6 +1,8 @@
 // Kernel-level arm evaluation on simulated recordings: what each method must and must not do.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "sim/eval_arm.hpp"
 #include "sim/simulator.hpp"
 
@@ -58,11 +60,72 @@ TEST(EvalArm, UwbAloneWithIdealRangesTracksTheTag) {
 }
 
 TEST(EvalArm, PaperFilterAsWrittenRotatesAboutTheOriginAndFails) {
-  // eq. 29 turns the unit about the anchor-frame origin, 2.4 m from the shoulder: decimetres of
-  // error even with exact sensors; the corrected filter stays within a few cm.
+  // eq. 29 as printed turns the unit about the anchor-frame origin, 2.4 m from the shoulder:
+  // decimetres of error even with exact sensors. Read as its authors must have run it (about the
+  // shoulder and the elbow, imu_uwb) and with every fix (imu_uwb_corrected), a few cm.
   const auto rec = rec_of("ideal", 1, 15.0);
-  EXPECT_GT(worst(eval(rec, sim::ArmMethod::kImuUwb)), 20.0);
+  EXPECT_GT(worst(eval(rec, sim::ArmMethod::kImuUwbLiteral)), 20.0);
+  EXPECT_LT(worst(eval(rec, sim::ArmMethod::kImuUwb)), 5.0);
   EXPECT_LT(worst(eval(rec, sim::ArmMethod::kImuUwbCorrected)), 5.0);
+}
+
+// The calibration pose: units turned any way on the segments, the subject facing anywhere. With
+// the mountings from the still start every IMU method gives what it gives with the mountings
+// known (the reference's first pose is the mounting: equal), and without them (the paper's sensor
+// = segment frame) it is centimetres off.
+TEST(EvalArm, MountingFromTheCalibrationPose) {
+  for (int motion : {1, 2}) {
+    const auto rec = rec_of("worn", motion, 15.0);
+    for (sim::ArmMethod m :
+         {sim::ArmMethod::kImuRk4, sim::ArmMethod::kImuUwb, sim::ArmMethod::kImuUwbCorrected}) {
+      sim::EvalOptions o;
+      o.method = m;
+      auto run = [&](sim::MountSource src, bool ref) {
+        o.mount = src;
+        o.init_from_reference = ref;
+        sim::ArmEstimate est;
+        std::string err;
+        EXPECT_TRUE(sim::run_arm_method(rec, o, est, err)) << err;
+        sim::ArmRmse r;
+        EXPECT_TRUE(sim::arm_rmse(rec, est, r, err)) << err;
+        return r;
+      };
+      const sim::ArmRmse truth = run(sim::MountSource::kTruth, true);
+      const sim::ArmRmse ref = run(sim::MountSource::kCalibrate, true);
+      const sim::ArmRmse truth_still = run(sim::MountSource::kTruth, false);
+      const sim::ArmRmse still = run(sim::MountSource::kCalibrate, false);
+      const sim::ArmRmse none = run(sim::MountSource::kNone, true);
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(ref.fa_cm[c], truth.fa_cm[c], 0.01) << sim::arm_method_name(m) << c;
+        EXPECT_NEAR(ref.ua_cm[c], truth.ua_cm[c], 0.01) << sim::arm_method_name(m) << c;
+        // From the still start's accelerometer and magnetometer: within a centimetre.
+        EXPECT_LT(std::abs(still.fa_cm[c] - truth_still.fa_cm[c]), 1.0)
+            << sim::arm_method_name(m) << c;
+        EXPECT_LT(std::abs(still.ua_cm[c] - truth_still.ua_cm[c]), 1.0)
+            << sim::arm_method_name(m) << c;
+      }
+      if (m == sim::ArmMethod::kImuRk4) {
+        EXPECT_GT(worst(none), worst(truth) + 1.0);
+      }
+    }
+  }
+}
+
+TEST(EvalArm, RecordingThatDoesNotStartStillIsAnErrorNamingTheUnit) {
+  auto rec = rec_of("paper", 1, 2.0);
+  rec.arm_extra = bracelet::hostsim::Json::object();  // no still_s: detected
+  for (std::size_t i = 0; i < rec.imu_fa.size(); ++i)
+    rec.imu_fa[i].gyr_rad_s.x() += 0.5 * std::sin(6.0 * rec.imu_fa[i].t_s);  // the forearm swings
+  sim::EvalOptions o;
+  o.method = sim::ArmMethod::kImuRk4;
+  sim::ArmEstimate est;
+  std::string err;
+  EXPECT_FALSE(sim::run_arm_method(rec, o, est, err));
+  EXPECT_NE(err.find("imu_forearm.csv"), std::string::npos) << err;
+  EXPECT_NE(err.find("still"), std::string::npos) << err;
+  // The paper's assumption needs no calibration pose.
+  o.mount = sim::MountSource::kNone;
+  EXPECT_TRUE(sim::run_arm_method(rec, o, est, err)) << err;
 }
 
 TEST(EvalArm, MultilaterationRecoversAPoint) {

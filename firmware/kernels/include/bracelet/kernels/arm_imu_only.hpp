@@ -1,8 +1,9 @@
 // The paper's IMU-only comparison methods (Table 1 and the IMU column of Table 3): one Madgwick
 // filter per segment (eq. 7/20 `imu_euler`, eq. 8/21 `imu_rk4`), and the unit positions from the
-// two orientations through the arm model (arm_model.hpp), the shoulder held at its nominal
-// position. The orientation filter is a setting (orient_filter.hpp): Madgwick (the paper's) or the
-// project's OrientEskf in its place. Pure: no heap, no I/O, no exceptions.
+// two orientations through the arm model (arm_model.hpp, the segments' orientations from the units'
+// through the mountings), the shoulder held at its nominal position. The orientation filter is a
+// setting (orient_filter.hpp): Madgwick (the paper's) or the project's OrientEskf in its place.
+// Pure: no heap, no I/O, no exceptions.
 #pragma once
 
 #include <cstdint>
@@ -65,8 +66,9 @@ class ArmImuOnly {
   const Quat<T>& q_nav_fa() const { return fa_.q_nav_body(); }
   const OrientFilter<T>& filter_ua() const { return ua_; }
   const OrientFilter<T>& filter_fa() const { return fa_; }
-  /// Joints, units and tags of the current estimate.
-  ArmPose<T> pose() const { return arm_forward(arm_, q_nav_ua(), q_nav_fa()); }
+  /// Joints, units and tags of the current estimate (the units' orientations through the
+  /// mountings of ArmParams).
+  ArmPose<T> pose() const { return arm_forward_units(arm_, q_nav_ua(), q_nav_fa()); }
 
  private:
   static OrientFilterParams<T> filter_params(const Params& p) {

@@ -5,15 +5,17 @@
 //
 // Frames. Each segment has a frame that equals the navigation frame in the neutral pose (arm
 // hanging straight down, along -z), as in the paper. q_nav_ua and q_nav_fa are the absolute
-// orientations of the upper-arm and forearm segment frames (segment -> navigation). The sensor
-// frame is the segment frame (the paper neglects mounting errors; the simulator can add them).
+// orientations of the upper-arm and forearm segment frames (segment -> navigation). A unit sits on
+// its segment as it was strapped on: its mounting q_seg_unit is its orientation in the segment's
+// frame (q_nav_unit = q_nav_seg (x) q_seg_unit), found from the calibration pose
+// (calibration_pose.hpp); identity is the paper's assumption (sensor frame = segment frame).
 //
 // Geometry, all in the segment frame of the segment named, metres:
 //   elbow  = shoulder + C(q_ua) [0 0 -upper_arm_length_m]
 //   wrist  = elbow    + C(q_fa) [0 0 -forearm_length_m]
-//   unit_i = proximal joint of segment i + C(q_i) unit_offset_m_i     (proximal: shoulder or elbow)
-//   tag_i  = unit_i + C(q_i) tag_offset_m_i                            (tag lever arm from the
-//   unit)
+//   unit_i = proximal joint of segment i + C(q_i) offset_m_i     (proximal: shoulder or elbow)
+//   tag_i  = unit_i + C(q_i (x) q_seg_unit_i) tag_offset_m_i      (the tag rides on the unit: its
+//                                                                  lever arm in the unit's frame)
 // Pure: no heap, no I/O, no exceptions; double, float and fx::fixed_t.
 #pragma once
 
@@ -32,9 +34,12 @@ struct UnitMount {
   /// The unit's position from the segment's proximal joint (shoulder or elbow) [m]. Default: 25 cm
   /// down the segment, 4 cm lateral (+x): "lateral side above the elbow / above the wrist" (paper).
   Vec3<T> offset_m = Vec3<T>(T(0.04), T(0), T(-0.25));
-  /// The UWB tag's position from the unit [m]. Default: 3 cm along -y of the unit: on a bracelet
-  /// the antenna sits a few centimetres from the IMU (the paper assumes zero, eq. 34).
+  /// The UWB tag's position from the unit, unit frame [m]. Default: 3 cm along -y of the unit: on
+  /// a bracelet the antenna sits a few centimetres from the IMU (the paper assumes zero, eq. 34).
   Vec3<T> tag_offset_m = Vec3<T>(T(0), T(-0.03), T(0));
+  /// The mounting: the unit's orientation in its segment's frame (scalar first). Default identity,
+  /// the paper's assumption; a node or an evaluation sets it from the calibration pose.
+  Quat<T> q_seg_unit = quat_identity<T>();
 };
 
 template <typename T>
@@ -47,8 +52,10 @@ struct ArmParams {
   T upper_arm_length_m = T(0.30);
   /// Elbow to wrist [m]. Default 0.25 m (~0.146 x 1.75 m, Winter 2009).
   T forearm_length_m = T(0.25);
-  UnitMount<T> upper_arm{Vec3<T>(T(0.04), T(0), T(-0.24)), Vec3<T>(T(0), T(-0.03), T(0))};
-  UnitMount<T> forearm{Vec3<T>(T(0.03), T(0), T(-0.22)), Vec3<T>(T(0), T(-0.03), T(0))};
+  UnitMount<T> upper_arm{Vec3<T>(T(0.04), T(0), T(-0.24)), Vec3<T>(T(0), T(-0.03), T(0)),
+                         quat_identity<T>()};
+  UnitMount<T> forearm{Vec3<T>(T(0.03), T(0), T(-0.22)), Vec3<T>(T(0), T(-0.03), T(0)),
+                       quat_identity<T>()};
 
   const UnitMount<T>& mount(Segment s) const {
     return s == Segment::kUpperArm ? upper_arm : forearm;
@@ -79,15 +86,32 @@ inline ArmPose<T> arm_forward(const ArmParams<T>& a, const Quat<T>& q_nav_ua,
   p.wrist_m = p.elbow_m + quat_rotate(q_nav_fa, Vec3<T>(T(0), T(0), -a.forearm_length_m));
   p.unit_ua_m = p.shoulder_m + quat_rotate(q_nav_ua, a.upper_arm.offset_m);
   p.unit_fa_m = p.elbow_m + quat_rotate(q_nav_fa, a.forearm.offset_m);
-  p.tag_ua_m = p.unit_ua_m + quat_rotate(q_nav_ua, a.upper_arm.tag_offset_m);
-  p.tag_fa_m = p.unit_fa_m + quat_rotate(q_nav_fa, a.forearm.tag_offset_m);
+  p.tag_ua_m = p.unit_ua_m +
+               quat_rotate(quat_mul(q_nav_ua, a.upper_arm.q_seg_unit), a.upper_arm.tag_offset_m);
+  p.tag_fa_m =
+      p.unit_fa_m + quat_rotate(quat_mul(q_nav_fa, a.forearm.q_seg_unit), a.forearm.tag_offset_m);
   return p;
 }
 
-/// The elbow seen from the upper-arm unit, in the upper-arm frame: elbow = unit_ua + C(q_ua) this.
+/// Forward kinematics from the units' orientations: the segments' are q_nav_unit (x) q_seg_unit^*.
+template <typename T>
+inline ArmPose<T> arm_forward_units(const ArmParams<T>& a, const Quat<T>& q_nav_unit_ua,
+                                    const Quat<T>& q_nav_unit_fa) {
+  return arm_forward(a, quat_mul(q_nav_unit_ua, quat_conj(a.upper_arm.q_seg_unit)),
+                     quat_mul(q_nav_unit_fa, quat_conj(a.forearm.q_seg_unit)));
+}
+
+/// The elbow seen from the upper-arm unit, in the upper-arm segment frame: elbow = unit_ua +
+/// C(q_ua) this.
 template <typename T>
 inline Vec3<T> arm_unit_ua_to_elbow(const ArmParams<T>& a) {
   return Vec3<T>(T(0), T(0), -a.upper_arm_length_m) - a.upper_arm.offset_m;
+}
+
+/// The same in the upper-arm unit's frame: elbow = unit_ua + C(q_nav_unit_ua) this.
+template <typename T>
+inline Vec3<T> arm_unit_ua_to_elbow_unit(const ArmParams<T>& a) {
+  return quat_rotate(quat_conj(a.upper_arm.q_seg_unit), arm_unit_ua_to_elbow(a));
 }
 
 }  // namespace bracelet::kernels
