@@ -1,6 +1,10 @@
-// The paper's IMU/UWB Kalman filter per segment (Shi et al. 2023, eq. 27-37), two ways:
+// The paper's IMU/UWB Kalman filter per segment (Shi et al. 2023, eq. 27-37), three ways:
 //
-//   `imu_uwb`            ImuUwbFixes::paper(): the equations as written (every fix off);
+//   `imu_uwb`            ImuUwbFixes::as_run(): eq. 29-30 rotating about the shoulder and the elbow
+//                        (the only reading under which the paper's Table 3 is possible), every
+//                        other choice as printed;
+//   `imu_uwb_literal`    ImuUwbFixes::paper(): the equations as written (every fix off): eq. 29
+//                        rotates the unit about the anchor-frame origin, metres off;
 //   `imu_uwb_corrected`  ImuUwbFixes::corrected(): what is evidently wrong fixed, each fix one flag
 //                        (named at the place it acts, tests/arm/test_imu_uwb.cpp covers each).
 //
@@ -193,10 +197,15 @@ struct ImuUwbFixes {
   /// diagonal P0 = diag(p0_pos_var I3, p0_quat_var I4).
   bool full_rank_p0 = false;
   /// FIX tag-lever-arm: eq. 34's H = [I 0] puts the tag at the IMU. Fixed: h(x) = p + C(q) t (t the
-  /// tag offset from the unit, segment frame), H = [I, d(C(n(q)) t)/dq].
+  /// tag offset from the unit, unit frame), H = [I, d(C(n(q)) t)/dq].
   bool tag_lever_arm = false;
 
+  /// Eq. 27-37 as written (`imu_uwb_literal`).
   static constexpr ImuUwbFixes paper() { return ImuUwbFixes{}; }
+  /// Eq. 29-30 about the shoulder and the elbow, everything else as written (`imu_uwb`).
+  static constexpr ImuUwbFixes as_run() {
+    return ImuUwbFixes{true, true, false, false, false, false};
+  }
   static constexpr ImuUwbFixes corrected() {
     return ImuUwbFixes{true, true, true, true, true, true};
   }
@@ -399,7 +408,8 @@ class ImuUwbArm {
       : arm_(arm),
         params_(params),
         ua_(params, arm.upper_arm.tag_offset_m, params.gyr_bias_ua_rad_s),
-        fa_(params, arm.forearm.tag_offset_m, params.gyr_bias_fa_rad_s) {}
+        fa_(params, arm.forearm.tag_offset_m, params.gyr_bias_fa_rad_s),
+        to_elbow_unit_(arm_unit_ua_to_elbow_unit(arm)) {}
 
   /// Starts from unit positions and orientations (e.g. the reference's first row, or the arm model
   /// with the first accelerometer/magnetometer orientation).
@@ -425,12 +435,12 @@ class ImuUwbArm {
     const Quat<T> qu_t = ua_.state().q_nav_body;
 
     // Forearm: pivot the upper-arm unit (eq. 30 as written) or the elbow (FIX
-    // forearm-through-elbow).
+    // forearm-through-elbow; the unit's orientation turns the lever in its own frame, i.e.
+    // through the mounting).
     Vec3<T> pivot_prev = pu_prev, pivot_t = pu_t;
     if (fx.forearm_through_elbow) {
-      const Vec3<T> to_elbow = arm_unit_ua_to_elbow(arm_);
-      pivot_prev = pu_prev + quat_rotate(qu_prev, to_elbow);
-      pivot_t = pu_t + quat_rotate(qu_t, to_elbow);
+      pivot_prev = pu_prev + quat_rotate(qu_prev, to_elbow_unit_);
+      pivot_t = pu_t + quat_rotate(qu_t, to_elbow_unit_);
     }
     std::uint8_t f_fa = fa_.predict(imu_fa, pivot_prev, pivot_t);
     if (uwb_fa) f_fa |= fa_.update(*uwb_fa);
@@ -447,6 +457,7 @@ class ImuUwbArm {
   ArmParams<T> arm_;
   ImuUwbParams<T> params_;
   ImuUwbSegment<T> ua_, fa_;
+  Vec3<T> to_elbow_unit_;  ///< the elbow from the upper-arm unit, unit frame
 };
 
 }  // namespace bracelet::kernels
