@@ -1,5 +1,7 @@
 // host-sim eval-fusion: method `best` (arm_fusion.hpp) against imu_rk4 and uwb at kernel level, on
 // recordings or on trials simulated in-process, with the perturbations of issue 8.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -48,10 +50,30 @@ bool set_sim(sim::SimProfile& p, const std::string& kv, std::string& error) {
                         {"shoulder_sway", &p.options.shoulder_sway_m},
                         {"shoulder_girdle", &p.options.shoulder_girdle_m_per_rad},
                         {"soft_tissue", &p.options.soft_tissue_m},
-                        {"soft_tissue_deg", &p.options.soft_tissue_deg}};
+                        {"soft_tissue_deg", &p.options.soft_tissue_deg},
+                        {"mount_tilt_deg", &p.options.mount_tilt_deg},
+                        {"carrying_min_deg", &p.options.carrying_angle_min_deg},
+                        {"carrying_max_deg", &p.options.carrying_angle_max_deg},
+                        {"pronation_deg", &p.options.pronation_deg}};
   for (const Knob& k : knobs) {
     if (name == k.name) {
       *k.value = v;
+      return true;
+    }
+  }
+  const struct {
+    const char* name;
+    bool* value;
+  } switches[] = {{"mount_turn", &p.options.mount_turn_random},
+                  {"facing_random", &p.options.facing_random},
+                  {"write_axes", &p.options.write_axes}};
+  for (const auto& k : switches) {
+    if (name == k.name) {
+      if (v != 0 && v != 1) {
+        error = "--sim-set " + kv + ": a switch takes 0 or 1";
+        return false;
+      }
+      *k.value = v != 0;
       return true;
     }
   }
@@ -113,6 +135,25 @@ void scale_attitude(fusion::AttitudeConsistency& a, double f) {
   }
 }
 
+/// The angle between an estimated axis and the true one [deg] (sign-free: an axis).
+double axis_error_deg(const Eigen::Vector3d& est, const Eigen::Vector3d& truth) {
+  const double c = std::abs(est.normalized().dot(truth.normalized()));
+  return std::acos(std::min(1.0, c)) * 180.0 / M_PI;
+}
+
+/// The simulator's axis truth of a recording (arm.json truth.elbow_axis_ua / pronation_axis_fa).
+bool truth_axes(const Recording& rec, Eigen::Vector3d& j1, Eigen::Vector3d& j2) {
+  const Json* t = rec.arm_extra.is_object() ? rec.arm_extra.find("truth") : nullptr;
+  if (t == nullptr || !t->is_object()) return false;
+  for (int k = 0; k < 2; ++k) {
+    const Json* v = t->find(k == 0 ? "elbow_axis_ua" : "pronation_axis_fa");
+    if (v == nullptr || !v->is_array() || v->items().size() != 3) return false;
+    for (int i = 0; i < 3; ++i)
+      (k == 0 ? j1 : j2)(i) = v->items()[static_cast<std::size_t>(i)].as_number();
+  }
+  return true;
+}
+
 /// best below imu_rk4 and uwb on every axis of both units.
 bool best_beats(const std::vector<Row>& rows) {
   const Row* best = nullptr;
@@ -136,7 +177,8 @@ int cmd_eval_fusion(int argc, char** argv) {
       "UT]\n"
       "       [--smooth] [--init-from-reference] [--set NAME=VALUE ...] [--sim-set NAME=VALUE "
       "...]\n"
-      "       [--json OUT.json]\n"
+      "       [--json OUT.json] [--estimate-out PREFIX] [--no-mount-calibration | "
+      "--mount-truth]\n"
       "Runs `best` (the tightly coupled arm filter, arm_fusion.hpp), imu_rk4 and uwb at kernel\n"
       "level and prints the per-axis RMSE (cm) of both units. DIR: recording folders; --simulate:\n"
       "trials simulated in-process (host-sim/sim) for every motion and seed. --nlos P: a fraction\n"
@@ -145,10 +187,15 @@ int cmd_eval_fusion(int argc, char** argv) {
       "--mag-disturbance UT: a field change of UT along east near the forearm, ramped over 60 s\n"
       "from t = 5 s (added to the forearm magnetometer through the reference orientation).\n"
       "--smooth: also the RTS smoother (`best_rts`). --set: a filter parameter, --sim-set: a\n"
-      "setting of the simulated profile (both listed in host-sim/fusion/README.md).\n";
+      "setting of the simulated profile (both listed in host-sim/fusion/README.md).\n"
+      "The still start gives every method its gyro biases and mountings (segment = navigation\n"
+      "frame in the hanging pose); --no-mount-calibration: sensor = segment frame (the paper's\n"
+      "assumption); --mount-truth: the simulator's own mountings (arm.json truth).\n"
+      "--estimate-out PREFIX: best's estimate of trial k to PREFIXk.csv (reference.csv's\n"
+      "columns: unit positions and orientations).\n";
   std::vector<std::string> dirs;
   bool simulate = false, smooth = false, init_ref = false;
-  std::string profile = "paper", json_out;
+  std::string profile = "paper", json_out, estimate_out;
   std::vector<long> motions{1, 2, 3}, seeds{11, 12, 13};
   double nlos = -1, nlos_max = 3.0, mag_uT = 0;
   fusion::FusionRunOptions fopt;
@@ -166,6 +213,10 @@ int cmd_eval_fusion(int argc, char** argv) {
       smooth = true;
     } else if (a == "--init-from-reference") {
       init_ref = true;
+    } else if (a == "--no-mount-calibration") {
+      fopt.mount = sim::MountSource::kNone;
+    } else if (a == "--mount-truth") {
+      fopt.mount = sim::MountSource::kTruth;
     } else if (a == "--profile" && has) {
       profile = argv[++i];
     } else if ((a == "--motions" || a == "--seeds") && has) {
@@ -191,6 +242,8 @@ int cmd_eval_fusion(int argc, char** argv) {
       sim_sets.push_back(argv[++i]);
     } else if (a == "--json" && has) {
       json_out = argv[++i];
+    } else if (a == "--estimate-out" && has) {
+      estimate_out = argv[++i];
     } else if (a.rfind("--", 0) != 0) {
       dirs.push_back(a);
     } else {
@@ -230,8 +283,9 @@ int cmd_eval_fusion(int argc, char** argv) {
   if (simulate) {
     sim::SimProfile p;
     if (!sim::profile_by_name(profile, p)) {
-      std::fprintf(stderr, "eval-fusion: unknown profile '%s' (paper, paper-real, ideal)\n",
-                   profile.c_str());
+      std::fprintf(
+          stderr, "eval-fusion: unknown profile '%s' (paper, paper-real, ideal, worn, worn-real)\n",
+          profile.c_str());
       return 2;
     }
     for (const std::string& kv : sim_sets) {
@@ -282,6 +336,7 @@ int cmd_eval_fusion(int argc, char** argv) {
       eo.method = m;
       eo.init_from_reference = init_ref;
       eo.still_s = fopt.still_s;
+      eo.mount = fopt.mount;
       sim::ArmEstimate est;
       Row row{sim::arm_method_name(m), {}};
       if (!sim::run_arm_method(t.rec, eo, est, error) || !sim::arm_rmse(t.rec, est, row.r, error)) {
@@ -295,6 +350,26 @@ int cmd_eval_fusion(int argc, char** argv) {
     if (!fusion::run_fusion(t.rec, fopt, fr, error)) {
       std::fprintf(stderr, "eval-fusion: %s: %s\n", t.name.c_str(), error.c_str());
       return 1;
+    }
+    if (!estimate_out.empty()) {
+      const std::string path = estimate_out + std::to_string(&t - trials.data() + 1) + ".csv";
+      std::FILE* f = std::fopen(path.c_str(), "w");
+      if (f == nullptr) {
+        std::fprintf(stderr, "eval-fusion: cannot write %s\n", path.c_str());
+        return 1;
+      }
+      std::fprintf(
+          f, "t_s,ua_x,ua_y,ua_z,ua_qw,ua_qx,ua_qy,ua_qz,fa_x,fa_y,fa_z,fa_qw,fa_qx,fa_qy,fa_qz\n");
+      const sim::ArmEstimate& e = fr.filtered;
+      for (std::size_t i = 0; i < e.t_s.size(); ++i) {
+        std::fprintf(f, "%.4f", e.t_s[i]);
+        for (const Eigen::VectorXd& v :
+             {Eigen::VectorXd(e.p_ua_m[i]), Eigen::VectorXd(e.q_nav_ua[i]),
+              Eigen::VectorXd(e.p_fa_m[i]), Eigen::VectorXd(e.q_nav_fa[i])})
+          for (Eigen::Index k = 0; k < v.size(); ++k) std::fprintf(f, ",%.9g", v(k));
+        std::fprintf(f, "\n");
+      }
+      std::fclose(f);
     }
     Row best{"best", {}};
     if (!sim::arm_rmse(t.rec, fr.filtered, best.r, error)) {
@@ -320,6 +395,22 @@ int cmd_eval_fusion(int argc, char** argv) {
         "applied %u rejected %u; faults %u\n",
         c.ranges_applied, c.ranges_rejected, c.ranges_invalid, c.mag_applied, c.mag_disturbed,
         c.mag_gated, c.acc_applied, c.acc_rejected, c.numerical_faults);
+    std::printf("  elbow windows applied %u suspended %u gated %u\n", c.elbow_applied,
+                c.elbow_suspended, c.elbow_gated);
+    Eigen::Vector3d tj1, tj2;
+    if (truth_axes(t.rec, tj1, tj2) && !fr.axes.empty()) {
+      std::printf("  elbow axes error [deg] (flexion / pronation) after");
+      for (double after : {10.0, 30.0, 60.0}) {
+        const double t_at = t.rec.imu_ua.front().t_s + fr.start.window_s + after;
+        const auto* best_s = &fr.axes.front();
+        for (const auto& a : fr.axes)
+          if (std::abs(a.t_s - t_at) < std::abs(best_s->t_s - t_at)) best_s = &a;
+        std::printf(" %g s: %.1f / %.1f (sigma %.1f / %.1f)", after,
+                    axis_error_deg(best_s->j1, tj1), axis_error_deg(best_s->j2, tj2),
+                    best_s->j1_sigma_rad * 180.0 / M_PI, best_s->j2_sigma_rad * 180.0 / M_PI);
+      }
+      std::printf("\n");
+    }
     print_attitude("imu_rk4", rk4_att);
     print_attitude("best", fr.attitude);
     if (fr.attitude.samples > 0 && rk4_att.samples > 0) {

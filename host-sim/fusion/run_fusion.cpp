@@ -139,22 +139,38 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
   std::stable_sort(events.begin(), events.end(),
                    [](const RangeEvent& a, const RangeEvent& b) { return a.t_s < b.t_s; });
 
-  // Initial pose and gyro bias: as eval-arm does for every other method.
-  k::Quat<double> q_ua = k::quat_identity<double>(), q_fa = k::quat_identity<double>();
-  const double w = std::max(opt.still_s, dt);
+  // The still start and the initial pose: as eval-arm does for every other method.
+  sim::StartOptions so;
+  so.mount = opt.mount;
+  so.init_from_reference = opt.init_from_reference;
+  so.still_s = opt.still_s;
+  if (!sim::calibrate_start(rec, so, out.start, error)) return false;
+  const sim::StartCalibration& cal = out.start;
+  k::ArmFusionStart<double> start;
   if (opt.init_from_reference) {
-    q_ua = rec.reference.front().q_nav_ua;
-    q_fa = rec.reference.front().q_nav_fa;
+    start.q_nav_ua = rec.reference.front().q_nav_ua;
+    start.q_nav_fa = rec.reference.front().q_nav_fa;
+    start.pose_given = true;
   } else {
-    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_ua, w, ImuField::kAcc),
-                                 imu_start_mean(rec.imu_ua, w, ImuField::kMag), q_ua);
-    k::quat_from_acc_mag<double>(imu_start_mean(rec.imu_fa, w, ImuField::kAcc),
-                                 imu_start_mean(rec.imu_fa, w, ImuField::kMag), q_fa);
+    k::quat_from_acc_mag<double>(cal.ua.acc_m_s2, cal.ua.mag_uT, start.q_nav_ua);
+    k::quat_from_acc_mag<double>(cal.fa.acc_m_s2, cal.fa.mag_uT, start.q_nav_fa);
   }
-  const V3 b_ua =
-      opt.still_s > 0 ? imu_start_mean(rec.imu_ua, opt.still_s, ImuField::kGyr) : V3::Zero();
-  const V3 b_fa =
-      opt.still_s > 0 ? imu_start_mean(rec.imu_fa, opt.still_s, ImuField::kGyr) : V3::Zero();
+  start.b_ua_rad_s = cal.ua.gyr_rad_s;
+  start.b_fa_rad_s = cal.fa.gyr_rad_s;
+  start.mag_ref_uT = cal.ua.mag_uT;
+  start.mount_ua = cal.mount_ua;
+  start.mount_fa = cal.mount_fa;
+  start.from_accelerometer = cal.mount_from_accelerometer;
+  start.acc_rest_ua_m_s2 = cal.ua.acc_m_s2;
+  start.acc_rest_fa_m_s2 = cal.fa.acc_m_s2;
+  start.mag_rest_ua_uT = cal.ua.mag_uT;
+  start.mag_rest_fa_uT = cal.fa.mag_uT;
+  start.mag_rest_valid = cal.ua.mag_samples > 0 && cal.fa.mag_samples > 0;
+  V3 given_j1, given_j2;
+  if (opt.use_given_axes && sim::given_axes(rec, given_j1, given_j2)) {
+    start.elbow_axis_ua = &given_j1;
+    start.pronation_axis_fa = &given_j2;
+  }
 
   k::ArmFusionParams<double> prm = opt.params;
   prm.sample_period_s = dt;
@@ -163,7 +179,7 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
   for (int a = 0; a < k::ArmFusionIdx::kAnchors; ++a)
     anchors[a].p_nav_m = rec.anchors[static_cast<std::size_t>(a)].p_nav_m;
   f.set_anchors(anchors, k::ArmFusionIdx::kAnchors);
-  f.reset(q_ua, q_fa, b_ua, b_fa, imu_start_mean(rec.imu_ua, w, ImuField::kMag));
+  f.reset(start);
   f.state().gyr_prev_ua_rad_s = rec.imu_ua.front().gyr_rad_s;
   f.state().gyr_prev_fa_rad_s = rec.imu_fa.front().gyr_rad_s;
   f.state().has_prev_gyr = true;
@@ -212,6 +228,14 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     out.filtered.t_s.push_back(t);
     out.filtered.p_ua_m.push_back(pose.unit_ua_m);
     out.filtered.p_fa_m.push_back(pose.unit_fa_m);
+    out.filtered.q_nav_ua.push_back(f.state().x.q_nav_ua);
+    out.filtered.q_nav_fa.push_back(f.state().x.q_nav_fa);
+    if (i % 100 == 0) {
+      const auto& ax = f.state().elbow_axes;
+      out.axes.push_back(FusionRunResult::AxesSample{
+          t, ax.flexion_axis_ua(), ax.pronation_axis_fa(), ax.status().flexion_sigma_rad,
+          ax.status().pronation_sigma_rad, f.state().elbow_active});
+    }
   }
   out.counters = f.state().counters;
   out.attitude = att.result();
@@ -224,8 +248,7 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
     }
     out.smoothed.t_s = out.filtered.t_s;
     for (std::size_t i = 0; i < n; ++i) {
-      const auto pose =
-          k::fusion_pose(rec.arm, xs[i], opt.params.estimate_girdle, opt.params.estimate_mount);
+      const auto pose = k::fusion_pose(rec.arm, xs[i], opt.params.estimate_girdle);
       out.smoothed.p_ua_m.push_back(pose.unit_ua_m);
       out.smoothed.p_fa_m.push_back(pose.unit_fa_m);
     }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "bracelet/kernels/arm_fusion.hpp"
 #include "sim/eval_arm.hpp"
@@ -15,8 +16,13 @@ namespace bracelet::hostsim::fusion {
 struct FusionRunOptions {
   /// Initial pose from the reference's first row (as eval-arm --init-from-reference).
   bool init_from_reference = false;
-  /// Gyro bias start value and magnetic reference from the first still_s seconds [s].
-  double still_s = 2.0;
+  /// The still start (sim/calibration.hpp): its length [s] (0: arm.json's still_s, else
+  /// detected) and where the mountings come from; gyro biases and the magnetic reference are its
+  /// means.
+  double still_s = 0;
+  sim::MountSource mount = sim::MountSource::kCalibrate;
+  /// The elbow's axes of arm.json (elbow_axis_ua, pronation_axis_fa) as priors when given.
+  bool use_given_axes = true;
   /// Also run the RTS smoother (arm_fusion_smoother.hpp) and return its estimate.
   bool smooth = false;
   kernels::ArmFusionParams<double> params{};
@@ -62,6 +68,16 @@ struct FusionRunResult {
   AttitudeConsistency attitude;
   kernels::ArmFusionCounters counters;
   kernels::ArmFusionNominal<double> final_state;  ///< the filter's state after the last sample
+  sim::StartCalibration start;                    ///< the still start and the mountings used
+  /// The elbow's axes over time: (t_s, j1 in the upper-arm unit's frame, j2 in the forearm
+  /// unit's, whether the constraint was applied), once per second.
+  struct AxesSample {
+    double t_s = 0;
+    Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();
+    double j1_sigma_rad = 0, j2_sigma_rad = 0;
+    bool active = false;
+  };
+  std::vector<AxesSample> axes;
 };
 
 /// Runs ArmFusion<double> over the recording (one estimate per IMU sample). Every range enters at

@@ -29,6 +29,9 @@ struct SynthArm {
   double g = 9.81;
   V3 b_nav = 50.0 * V3(0, std::cos(55 * M_PI / 180), -std::sin(55 * M_PI / 180));
   V3 gyr_bias[2] = {V3(0.01, -0.02, 0.015), V3(-0.01, 0.005, 0.02)};
+  /// A third degree of freedom the elbow does not have (varus/valgus about the forearm's y axis,
+  /// [rad] amplitude): a joint that contradicts the two-axis model, or a strap that slips. 0: none.
+  double valgus_rad = 0.0;
 
   void orient(double t, Q4& q_ua, Q4& q_fa) const {
     const double s = t < 1.0 ? 0.0 : t - 1.0;  // 1 s still, then the motion
@@ -42,6 +45,9 @@ struct SynthArm {
                        axis_angle(V3::UnitZ(), rot));
     q_fa = k::quat_mul(k::quat_mul(q_ua, axis_angle(V3::UnitX(), elbow)),
                        axis_angle(V3::UnitZ(), pron));
+    if (valgus_rad != 0.0)
+      q_fa = k::quat_mul(q_fa,
+                         axis_angle(V3::UnitY(), ramp * valgus_rad * std::sin(2 * M_PI * s / 2.3)));
   }
   k::ArmPose<double> pose(double t) const {
     Q4 a, b;

@@ -44,27 +44,47 @@ double mean3(const double* v) {
   return (v[0] + v[1] + v[2]) / 3.0;
 }
 
-TEST(ArmFusionEval, BestBelowImuAndUwbOnASimulatedTrial) {
-  const Recording rec = sim::simulate(sim::paper_profile(), 2, 21);
-  const sim::ArmRmse best = run_best(rec);
-  const sim::ArmRmse rk4 = run_method(rec, sim::ArmMethod::kImuRk4);
-  const sim::ArmRmse uwb = run_method(rec, sim::ArmMethod::kUwb);
-  for (int c = 0; c < 3; ++c) {
-    EXPECT_LT(best.fa_cm[c], rk4.fa_cm[c]) << "forearm axis " << c;
-    EXPECT_LT(best.fa_cm[c], uwb.fa_cm[c]) << "forearm axis " << c;
-    EXPECT_LT(best.ua_cm[c], rk4.ua_cm[c]) << "upper arm axis " << c;
-    EXPECT_LT(best.ua_cm[c], uwb.ua_cm[c]) << "upper arm axis " << c;
+// Held-out seed 21 (the defaults were chosen on seeds 1-2): over motions 1-3 of the `paper` and
+// `worn` profiles (units turned on the arm, any facing, a carrying angle, pronation), best's mean
+// per axis is below imu_rk4's and uwb's on every axis of both units, the forearm's at most 1.2
+// cm; 2 % NLOS outliers (0.3-3 m) cost at most 20 %. (Per trial it is not below on every axis in
+// every trial: host-sim/fusion/README.md.)
+TEST(ArmFusionEval, BestBelowImuAndUwbOnHeldOutTrials) {
+  for (const char* profile : {"paper", "worn"}) {
+    sim::SimProfile p;
+    ASSERT_TRUE(sim::profile_by_name(profile, p));
+    sim::ArmRmse best, rk4, uwb;
+    double best_nlos[2] = {0, 0};
+    for (int motion = 1; motion <= 3; ++motion) {
+      const Recording rec = sim::simulate(p, motion, 21);
+      const sim::ArmRmse b = run_best(rec), r = run_method(rec, sim::ArmMethod::kImuRk4),
+                         u = run_method(rec, sim::ArmMethod::kUwb);
+      for (int c = 0; c < 3; ++c) {
+        best.fa_cm[c] += b.fa_cm[c] / 3;
+        best.ua_cm[c] += b.ua_cm[c] / 3;
+        rk4.fa_cm[c] += r.fa_cm[c] / 3;
+        rk4.ua_cm[c] += r.ua_cm[c] / 3;
+        uwb.fa_cm[c] += u.fa_cm[c] / 3;
+        uwb.ua_cm[c] += u.ua_cm[c] / 3;
+      }
+      sim::SimProfile pn = p;
+      pn.uwb.nlos_probability = 0.02;
+      pn.uwb.nlos_min_m = 0.3;
+      pn.uwb.nlos_max_m = 3.0;
+      const sim::ArmRmse bn = run_best(sim::simulate(pn, motion, 21));
+      best_nlos[0] += mean3(bn.fa_cm) / 3;
+      best_nlos[1] += mean3(bn.ua_cm) / 3;
+    }
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_LT(best.fa_cm[c], rk4.fa_cm[c]) << profile << " forearm axis " << c;
+      EXPECT_LT(best.fa_cm[c], uwb.fa_cm[c]) << profile << " forearm axis " << c;
+      EXPECT_LT(best.ua_cm[c], rk4.ua_cm[c]) << profile << " upper arm axis " << c;
+      EXPECT_LT(best.ua_cm[c], uwb.ua_cm[c]) << profile << " upper arm axis " << c;
+    }
+    EXPECT_LE(mean3(best.fa_cm), 1.2) << profile;
+    EXPECT_LE(best_nlos[0], 1.2 * mean3(best.fa_cm)) << profile;
+    EXPECT_LE(best_nlos[1], 1.2 * mean3(best.ua_cm)) << profile;
   }
-  EXPECT_LE(mean3(best.fa_cm), 1.2);
-
-  sim::SimProfile p = sim::paper_profile();
-  p.uwb.nlos_probability = 0.02;
-  p.uwb.nlos_min_m = 0.3;
-  p.uwb.nlos_max_m = 3.0;
-  const Recording rec_nlos = sim::simulate(p, 2, 21);
-  const sim::ArmRmse best_nlos = run_best(rec_nlos);
-  EXPECT_LE(mean3(best_nlos.fa_cm), 1.2 * mean3(best.fa_cm));
-  EXPECT_LE(mean3(best_nlos.ua_cm), 1.2 * mean3(best.ua_cm));
 }
 
 // The paper-real profile lifts the shoulder 5 cm per radian of elevation (shoulder girdle), which
@@ -92,7 +112,11 @@ TEST(ArmFusionEval, GirdleStatesFollowTheRisingShoulder) {
 // states. The true mounting is the unit orientation of the same trial simulated without mounting
 // error, seen from the one with (at t = 0, before the soft-tissue motion starts: q_unit = q_seg (x)
 // q_m).
-TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
+// paper-real's units sit 3 deg off their segments (per axis): the calibration pose finds the
+// mounting (the long axis left within the still start's accelerometer bias), and the positions
+// are better than with the paper's sensor = segment frame. The optional mounting states then add
+// little (measured on these held-out trials and printed).
+TEST(ArmFusionEval, MountingFromTheCalibrationPoseAndTheMountingStates) {
   namespace k = bracelet::kernels;
   auto axis_deg = [](const k::Quat<double>& a, const k::Quat<double>& b) {
     const Eigen::Vector3d ua =
@@ -101,7 +125,7 @@ TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
         k::quat_rotate<double>(k::quat_conj<double>(b), Eigen::Vector3d::UnitZ());
     return std::acos(std::min(1.0, ua.dot(ub))) * 180.0 / M_PI;
   };
-  double before[2] = {0, 0}, after[2] = {0, 0}, xy_rigid = 0, xy_mount = 0;
+  double before[2] = {0, 0}, after[2] = {0, 0}, xy_none = 0, xy_cal = 0, xy_states = 0;
   int n = 0;
   for (int seed : {11, 12, 13}) {
     for (int motion = 1; motion <= 3; ++motion) {
@@ -116,36 +140,42 @@ TEST(ArmFusionEval, MountingStatesLearnTheMisalignment) {
                               rec.reference[0].q_nav_ua),
           k::quat_mul<double>(k::quat_conj<double>(rec0.reference[0].q_nav_fa),
                               rec.reference[0].q_nav_fa)};
-      fusion::FusionRunOptions opt;  // initialised as the node is: from the still period
+      fusion::FusionRunOptions opt;  // started as the node is: from the still period
       ASSERT_EQ(bracelet::app::set_best_human_subject(opt.params),
                 bracelet::app::BestSetStatus::kOk);
       opt.params.estimate_mount = false;
-      const sim::ArmRmse rigid = run_best(rec, opt);
-      opt.params.estimate_mount = true;
+      opt.mount = sim::MountSource::kNone;
+      const sim::ArmRmse none = run_best(rec, opt);
+      opt.mount = sim::MountSource::kCalibrate;
       fusion::FusionRunResult fr;
       std::string error;
       ASSERT_TRUE(fusion::run_fusion(rec, opt, fr, error)) << error;
       EXPECT_EQ(fr.counters.numerical_faults, 0u);
-      const sim::ArmRmse mount = rmse_of(rec, fr.filtered);
+      const sim::ArmRmse cal = rmse_of(rec, fr.filtered);
       const k::Quat<double> m_est[2] = {fr.final_state.mount_ua, fr.final_state.mount_fa};
       for (int u = 0; u < 2; ++u) {
         before[u] += axis_deg(m_true[u], k::quat_identity<double>());
         after[u] += axis_deg(m_true[u], m_est[u]);
       }
-      xy_rigid += rigid.fa_cm[0] + rigid.fa_cm[1] + rigid.ua_cm[0] + rigid.ua_cm[1];
-      xy_mount += mount.fa_cm[0] + mount.fa_cm[1] + mount.ua_cm[0] + mount.ua_cm[1];
+      opt.params.estimate_mount = true;
+      const sim::ArmRmse states = run_best(rec, opt);
+      xy_none += none.fa_cm[0] + none.fa_cm[1] + none.ua_cm[0] + none.ua_cm[1];
+      xy_cal += cal.fa_cm[0] + cal.fa_cm[1] + cal.ua_cm[0] + cal.ua_cm[1];
+      xy_states += states.fa_cm[0] + states.fa_cm[1] + states.ua_cm[0] + states.ua_cm[1];
       ++n;
     }
   }
   for (int u = 0; u < 2; ++u) {
     std::printf("unit %d: long-axis misalignment %.2f deg, left %.2f deg (mean of %d)\n", u,
                 before[u] / n, after[u] / n, n);
-    EXPECT_GT(before[u] / n, 2.0) << u;  // a misalignment worth learning
-    EXPECT_LT(after[u], 0.6 * before[u]) << u;
+    EXPECT_GT(before[u] / n, 2.0) << u;  // a misalignment worth finding
+    EXPECT_LT(after[u], 0.5 * before[u]) << u;
   }
-  std::printf("x + y of both units, mean: %.2f cm without, %.2f cm with the mounting states\n",
-              xy_rigid / n, xy_mount / n);
-  EXPECT_LT(xy_mount, 0.95 * xy_rigid);
+  std::printf(
+      "x + y of both units, mean: %.2f cm sensor = segment, %.2f cm calibrated, %.2f cm with the "
+      "mounting states too\n",
+      xy_none / n, xy_cal / n, xy_states / n);
+  EXPECT_LT(xy_cal, 0.95 * xy_none);
 }
 
 TEST(ArmFusionEval, MagneticRampNeedsAReferenceAndNlosCountsItsOutliers) {

@@ -38,12 +38,16 @@ struct RunOut {
   std::vector<V3> p_fa_s;              ///< smoothed forearm unit positions
   std::vector<double> heading_err_fa;  ///< |heading error| of the forearm [rad]
   k::ArmFusionCounters counters;
-  double P_att_min = 0;  ///< smallest attitude variance at the end
+  double P_att_min = 0;             ///< smallest attitude variance at the end
+  double axis_err_deg[2] = {0, 0};  ///< the elbow's axes at the end against x / z [deg]
 };
 
+/// axes_given: the synthetic arm's elbow axes (x of the upper arm, z of the forearm) as the
+/// recording's priors (ArmFusionStart); otherwise the filter learns them from the motion.
 template <typename T>
 RunOut run(const SynthArm& s, const SynthData& d, const k::ArmFusionParams<T>& prm,
-           double heading_err0, bool smooth, const std::vector<V3>* mag_extra_fa = nullptr) {
+           double heading_err0, bool smooth, const std::vector<V3>* mag_extra_fa = nullptr,
+           bool axes_given = true) {
   k::ArmParams<T> arm;
   // The nominal shoulder (arm.json's measurement) 3 mm off the truth.
   arm.shoulder_nav_m = cast3<T>(s.arm.shoulder_nav_m + V3(0.002, -0.0015, 0.001));
@@ -57,8 +61,18 @@ RunOut run(const SynthArm& s, const SynthData& d, const k::ArmFusionParams<T>& p
   int n0 = 0;
   for (std::size_t i = 0; i < d.t.size() && d.t[i] < 0.9; ++i, ++n0)
     for (int seg = 0; seg < 2; ++seg) b0[seg] += d.gyr[seg][i];
-  f.reset(cast4<T>(k::quat_mul(dq, s.q(0, 0))), cast4<T>(k::quat_mul(dq, s.q(0, 1))),
-          cast3<T>(b0[0] / n0), cast3<T>(b0[1] / n0), cast3<T>(s.mag_true(0, 0)));
+  k::ArmFusionStart<T> st;
+  st.q_nav_ua = cast4<T>(k::quat_mul(dq, s.q(0, 0)));
+  st.q_nav_fa = cast4<T>(k::quat_mul(dq, s.q(0, 1)));
+  st.b_ua_rad_s = cast3<T>(b0[0] / n0);
+  st.b_fa_rad_s = cast3<T>(b0[1] / n0);
+  st.mag_ref_uT = cast3<T>(s.mag_true(0, 0));
+  const k::Vec3<T> j1(T(1), T(0), T(0)), j2(T(0), T(0), T(1));
+  if (axes_given) {
+    st.elbow_axis_ua = &j1;
+    st.pronation_axis_fa = &j2;
+  }
+  f.reset(st);
   f.state().gyr_prev_ua_rad_s = cast3<T>(d.gyr[0][0]);
   f.state().gyr_prev_fa_rad_s = cast3<T>(d.gyr[1][0]);
   f.state().has_prev_gyr = true;
@@ -100,6 +114,10 @@ RunOut run(const SynthArm& s, const SynthData& d, const k::ArmFusionParams<T>& p
   }
   out.counters = f.state().counters;
   out.P_att_min = static_cast<double>(f.state().P.diagonal().template head<6>().minCoeff());
+  const V3 a1 = back3<T>(f.state().elbow_axes.flexion_axis_ua()),
+           a2 = back3<T>(f.state().elbow_axes.pronation_axis_fa());
+  out.axis_err_deg[0] = std::acos(std::min(1.0, std::abs(a1.normalized().x()))) * 180 / M_PI;
+  out.axis_err_deg[1] = std::acos(std::min(1.0, std::abs(a2.normalized().z()))) * 180 / M_PI;
   if constexpr (!bracelet::fx::is_fixed_v<T>) {
     if (smooth) {
       std::vector<k::ArmFusionNominal<T>> xs(d.t.size());
@@ -156,6 +174,42 @@ TEST_F(ArmFusionFilter, UwbThroughTheChainCorrectsHeadingWithoutMagnetometer) {
   EXPECT_GT(o.heading_err_fa[1], 0.2);
   EXPECT_LT(o.heading_err_fa.back(), 0.05);
   EXPECT_LT(rms_err(s, clean, o.p_fa, 1, 10.0), 0.03);
+}
+
+// Without the axes given, the filter learns them from the motion (joint_axes.hpp) and then
+// applies the constraint: it tracks as it does with them given, and the axes it found are the
+// synthetic arm's (x of the upper arm, z of the forearm).
+TEST_F(ArmFusionFilter, LearnsTheElbowAxesFromTheMotion) {
+  const RunOut given = run<double>(s, clean, params<double>(), 0.0, false, nullptr, true);
+  const RunOut learnt = run<double>(s, clean, params<double>(), 0.0, false, nullptr, false);
+  EXPECT_GT(learnt.counters.elbow_applied, 100u);
+  EXPECT_GT(learnt.counters.elbow_suspended, 0u);  // until the axes are known
+  EXPECT_LT(rms_err(s, clean, learnt.p_fa, 1, 5.0), rms_err(s, clean, given.p_fa, 1, 5.0) + 0.003);
+  EXPECT_LT(learnt.axis_err_deg[0], 3.0);
+  EXPECT_LT(learnt.axis_err_deg[1], 6.0);
+}
+
+// An elbow that bends where the two-axis model says it cannot (a third degree of freedom, 0.25
+// rad of varus/valgus): the fit's residual and the windows' own rate test show it and the
+// constraint is suspended, so it does not bend the estimate. Measured: with the axes learnt, 5 of
+// the 200 windows applied (before the fit had seen enough of the motion), none with the axes
+// given (the motion never confirms them); the error from 10 s on within 0.1 mm of the run without
+// the constraint.
+TEST_F(ArmFusionFilter, ConstraintSuspendedWhenTheDataContradictIt) {
+  SynthArm bent = s;
+  bent.valgus_rad = 0.25;
+  const SynthData d = synth_data(bent, 20.0, 1, 2e-3, 0.03, 0.05, 0.0);
+  auto p_off = params<double>();
+  p_off.use_elbow_constraint = false;
+  const RunOut off = run<double>(bent, d, p_off, 0.0, false, nullptr, true);
+  for (bool given : {false, true}) {
+    const RunOut o = run<double>(bent, d, params<double>(), 0.0, false, nullptr, given);
+    const auto& c = o.counters;
+    EXPECT_LE(c.elbow_applied, 10u) << given;  // of 200 windows
+    EXPECT_GT(c.elbow_suspended + c.elbow_gated, 180u) << given;
+    EXPECT_LT(rms_err(bent, d, o.p_fa, 1, 10.0), rms_err(bent, d, off.p_fa, 1, 10.0) + 5e-4)
+        << given;
+  }
 }
 
 TEST_F(ArmFusionFilter, NlosOutliersAreRejectedWithoutDivergence) {
@@ -251,7 +305,10 @@ TEST_F(ArmFusionFilter, WindowedUpdatesRunOncePerWindowOnItsLastTick) {
     f.propagate(V3::Zero(), V3::Zero());
     const int a = f.update_accelerometer(k::Segment::kUpperArm, acc);
     const bool m = f.update_magnetometer(k::Segment::kUpperArm, mag);
-    const bool e = f.update_elbow();
+    const auto& c = f.state().counters;
+    const std::uint32_t before = c.elbow_applied + c.elbow_suspended + c.elbow_gated;
+    f.update_elbow();
+    const bool e = c.elbow_applied + c.elbow_suspended + c.elbow_gated != before;  // it ran
     EXPECT_EQ(a > 0, m) << t;
     EXPECT_EQ(m, e) << t;
     applied_at[t - 1] = a;
@@ -260,7 +317,8 @@ TEST_F(ArmFusionFilter, WindowedUpdatesRunOncePerWindowOnItsLastTick) {
     EXPECT_EQ(applied_at[t - 1] > 0, t == 3 || t == 8) << t;  // windows end at 3, then every 5
   EXPECT_EQ(f.state().counters.acc_applied, 2u);
   EXPECT_EQ(f.state().counters.mag_applied, 2u);
-  EXPECT_EQ(f.state().counters.elbow_applied, 2u);
+  // No motion: nothing confirms the given axes, the constraint waits.
+  EXPECT_EQ(f.state().counters.elbow_suspended, 2u);
   // A disturbed sample spoils its window's heading update (counted once), not the tilt update.
   for (int t = 13; t <= 18; ++t) {
     f.propagate(V3::Zero(), V3::Zero());

@@ -101,6 +101,46 @@ TEST(ArmFusionModels, RangeJacobianMatchesFiniteDifferences) {
   }
 }
 
+// A mounting that follows the accelerometer bias (FusionMounting, calibration_pose.hpp): the range
+// model's accelerometer-bias columns carry the mounting's share, d h / d dm J, checked against
+// central differences through the filter's injection followed by fusion_sync_mounts (what the
+// filter does after every update).
+TEST(ArmFusionModels, RangeJacobianWithTheMountingOnTheAccelerometerBias) {
+  const k::ArmParams<double> arm;
+  k::UwbAnchor<double> anchor;
+  anchor.p_nav_m = V3(0.0, 3.0, 2.5);
+  std::mt19937 rng(21);
+  for (int t = 0; t < 6; ++t) {
+    Nom x = random_state(rng);
+    k::FusionMounting<double> m;
+    m.follows_acc_bias = true;
+    m.cal_ua = random_quat(rng);
+    m.cal_fa = random_quat(rng);
+    m.ba_cal_ua = x.ba_ua_m_s2 + V3(0.05, -0.02, 0.03);
+    m.ba_cal_fa = x.ba_fa_m_s2 - V3(0.01, 0.04, -0.02);
+    m.j_ua = k::mount_tilt_jacobian_acc<double>(V3(1.0, -2.0, 9.5));
+    m.j_fa = k::mount_tilt_jacobian_acc<double>(V3(-3.0, 0.5, 9.2));
+    k::fusion_sync_mounts(x, m);
+    for (k::Segment tag : {k::Segment::kUpperArm, k::Segment::kForearm}) {
+      auto h = [&](const Nom& xx) {
+        Nom y = xx;
+        k::fusion_sync_mounts(y, m);
+        return k::fusion_range_model(arm, y, tag, 3, anchor, V3(V3::Zero()), V3(V3::Zero()), 0.0,
+                                     0.05, 0.05, false, false, &m)
+            .predicted;
+      };
+      const auto md = k::fusion_range_model(arm, x, tag, 3, anchor, V3(V3::Zero()), V3(V3::Zero()),
+                                            0.0, 0.05, 0.05, false, false, &m);
+      ASSERT_TRUE(md.valid);
+      const auto Hn = numeric_H(x, h);
+      for (int i = 0; i < I::kGirdle; ++i)  // the girdle and mounting states are held here
+        EXPECT_NEAR(md.H(i), Hn(i), 1e-7) << "column " << i << " tag " << static_cast<int>(tag);
+      // The accelerometer-bias columns are not zero: the mounting's share is there.
+      EXPECT_GT(md.H.segment<3>(I::kAccBiasUa).norm(), 1e-3);
+    }
+  }
+}
+
 TEST(ArmFusionModels, HumeralElevationAndItsDerivative) {
   Eigen::Matrix<double, 1, 3> d;
   EXPECT_NEAR(k::fusion_humeral_elevation<double>(k::quat_identity<double>(), d), 0.0, 1e-12);
@@ -120,6 +160,14 @@ TEST(ArmFusionModels, HumeralElevationAndItsDerivative) {
     EXPECT_NEAR(d(i), (hp - hm) / (2 * eps), 1e-7) << i;
   }
   EXPECT_NEAR(d(2), 0.0, 1e-12);  // heading does not change the elevation
+  // Through a mounting: the segment's axis a = M^T [0 0 -1] in the unit's frame, so a unit turned
+  // on the arm still gives the segment's elevation.
+  const Q4 mount = axis_angle(V3(0.2, 1.0, -0.4), 2.1);
+  const V3 a = k::quat_rotate<double>(k::quat_conj<double>(mount), V3(0, 0, -1));
+  const Q4 q_unit = k::quat_mul<double>(q, mount);
+  Eigen::Matrix<double, 1, 3> dm;
+  EXPECT_NEAR(k::fusion_humeral_elevation<double>(q_unit, a, dm), 1.2217, 1e-9);
+  EXPECT_LT((dm - d).norm(), 1e-9);  // the same nav-frame derivative
 }
 
 TEST(ArmFusionModels, RangeModelPredictsTheTagRange) {
@@ -155,7 +203,7 @@ TEST(ArmFusionModels, PoseAndRangeModelFollowTheMounting) {
     k::ArmParams<double> a = arm;
     a.shoulder_nav_m = x.shoulder_nav_m;
     const auto seg = k::arm_forward(a, q_seg_ua, q_seg_fa);
-    const auto p = k::fusion_pose(arm, x, false, true);
+    const auto p = k::fusion_pose(arm, x, false);
     EXPECT_LT((p.elbow_m - seg.elbow_m).norm(), 1e-12);
     EXPECT_LT((p.wrist_m - seg.wrist_m).norm(), 1e-12);
     EXPECT_LT((p.unit_ua_m - seg.unit_ua_m).norm(), 1e-12);
@@ -164,13 +212,18 @@ TEST(ArmFusionModels, PoseAndRangeModelFollowTheMounting) {
     EXPECT_LT((p.tag_fa_m - tag_fa).norm(), 1e-12);
     k::UwbAnchor<double> anchor;
     anchor.p_nav_m = V3(0.0, 3.0, 2.5);
-    const auto m = k::fusion_range_model(arm, x, k::Segment::kForearm, 3, anchor, V3(V3::Zero()),
-                                         V3(V3::Zero()), 0.0, 0.05, 0.05, false, true);
-    ASSERT_TRUE(m.valid);
-    EXPECT_NEAR(m.predicted, (tag_fa - anchor.p_nav_m).norm() + x.range_bias_m(4 + 3), 1e-12);
-    // Held mounting: the identity, arm_forward of the unit orientations.
-    const auto held = k::fusion_pose(arm, x, false, false);
-    a.shoulder_nav_m = x.shoulder_nav_m;
+    // The mounting is applied whether it is estimated (its columns) or held (none).
+    for (bool estimated : {true, false}) {
+      const auto m = k::fusion_range_model(arm, x, k::Segment::kForearm, 3, anchor, V3(V3::Zero()),
+                                           V3(V3::Zero()), 0.0, 0.05, 0.05, false, estimated);
+      ASSERT_TRUE(m.valid);
+      EXPECT_NEAR(m.predicted, (tag_fa - anchor.p_nav_m).norm() + x.range_bias_m(4 + 3), 1e-12);
+      EXPECT_EQ(m.H.segment<6>(I::kMountUa).norm() > 0, estimated);
+    }
+    // The identity mounting: arm_forward of the unit orientations.
+    Nom y = x;
+    y.mount_ua = y.mount_fa = k::quat_identity<double>();
+    const auto held = k::fusion_pose(arm, y, false);
     const auto rigid = k::arm_forward(a, x.q_nav_ua, x.q_nav_fa);
     EXPECT_LT((held.tag_fa_m - rigid.tag_fa_m).norm(), 1e-12);
     EXPECT_LT((held.unit_ua_m - rigid.unit_ua_m).norm(), 1e-12);
@@ -323,29 +376,41 @@ TEST(ArmFusionModels, HeadingJacobianMatchesFiniteDifferences) {
 }
 
 TEST(ArmFusionModels, ElbowJacobianMatchesFiniteDifferences) {
+  const V3 j1 = V3(0.9, -0.3, 0.2).normalized(), j2 = V3(0.1, 0.2, 1.0).normalized();
   for (const Nom& x : test_points()) {
-    const auto m = k::fusion_elbow_model(x, 1e-3);
+    const auto m = k::fusion_elbow_model(x, j1, j2, 0.13, 1e-3);
     ASSERT_TRUE(m.valid);
-    const auto Hn =
-        numeric_H(x, [&](const Nom& xx) { return k::fusion_elbow_model(xx, 1e-3).predicted; });
+    const auto Hn = numeric_H(
+        x, [&](const Nom& xx) { return k::fusion_elbow_model(xx, j1, j2, 0.13, 1e-3).predicted; });
     for (int i = 0; i < k::kArmFusionN; ++i) EXPECT_NEAR(m.H(i), Hn(i), 1e-7) << i;
   }
 }
 
+// Two axes in any direction of the unit frames (the units turned on the arm, a carrying angle):
+// j1^T M j2 stays at its value in the neutral pose for every flexion about j1 and pronation about
+// j2, and a rotation about neither is seen.
 TEST(ArmFusionModels, ElbowConstraintHoldsForHingeAndPronationOnly) {
-  const Q4 q_ua = axis_angle(V3(0.3, -1, 0.2), 0.8);
-  Nom x;
-  x.q_nav_ua = q_ua;
-  for (double flex : {0.0, 0.7, 2.2}) {
-    for (double pron : {-1.0, 0.0, 1.3}) {
-      x.q_nav_fa = k::quat_mul(k::quat_mul(q_ua, axis_angle(V3::UnitX(), flex)),
-                               axis_angle(V3::UnitZ(), pron));
-      EXPECT_NEAR(k::fusion_elbow_model(x, 1.0).predicted, 0.0, 1e-12);
+  std::mt19937 rng(3);
+  for (int t = 0; t < 4; ++t) {
+    const V3 j1 = random_quat(rng).head<3>().normalized();
+    const V3 j2 = random_quat(rng).head<3>().normalized();
+    const Q4 m0 = random_quat(rng);  // the units' relative orientation in the neutral pose
+    const double c = j1.dot(k::quat_rotate<double>(m0, j2));
+    const Q4 q_ua = random_quat(rng);
+    Nom x;
+    x.q_nav_ua = q_ua;
+    for (double flex : {0.0, 0.7, 2.2}) {
+      for (double pron : {-1.0, 0.0, 1.3}) {
+        x.q_nav_fa = k::quat_mul(k::quat_mul(k::quat_mul(q_ua, axis_angle(j1, flex)), m0),
+                                 axis_angle(j2, pron));
+        EXPECT_NEAR(k::fusion_elbow_model(x, j1, j2, c, 1.0).predicted, 0.0, 1e-12);
+      }
     }
+    // A bend about j1 x j2' (the third direction, varus/valgus), which the elbow cannot do.
+    const V3 n = j1.cross(k::quat_rotate<double>(m0, j2)).normalized();
+    x.q_nav_fa = k::quat_mul(k::quat_mul(q_ua, axis_angle(n, 0.2)), m0);
+    EXPECT_GT(std::abs(k::fusion_elbow_model(x, j1, j2, c, 1.0).predicted), 0.05);
   }
-  // A bend about the upper arm's y axis (varus/valgus), which the elbow cannot do, is seen.
-  x.q_nav_fa = k::quat_mul(q_ua, axis_angle(V3::UnitY(), 0.2));
-  EXPECT_NEAR(k::fusion_elbow_model(x, 1.0).predicted, std::sin(0.2), 1e-12);
 }
 
 // Propagation: F = I + G with d dth / d db = -C dt and d dth / d dk = -C diag(w - b) dt, against

@@ -19,12 +19,15 @@ enum class BestSetStatus {
 
 /// The names set_best_param knows, for help and error texts.
 inline constexpr const char* kBestSettingNames =
-    "gyr_noise, gyr_bias_rw, shoulder_rw, range_bias_rw, att0, bias0, shoulder0, range_bias0, "
+    "gyr_noise, gyr_bias_rw, shoulder_rw, range_bias_rw, att0, att0_given, bias0, shoulder0, "
+    "range_bias0, "
     "range_sigma, range_gate, range_max, acc_sigma, acc_dev_scale, acc_reject, acc_gate, "
     "acc_huber, acc_bias0, acc_bias_rw, mag_sigma, mag_norm_tol, mag_dip_tol, mag_gate, "
     "mag_huber, mag_innov_tau, mag_innov_tol, mag_bias0, mag_bias_rw, elbow_sigma, gyr_scale0, "
-    "gyr_scale_rw, girdle0, girdle_rw, mount0, mount_rw, aux_period (integer 1-100); switches "
-    "(0/1): range_bias, acc_bias, mag_bias, gyr_scale, girdle, mount, acc_kin, mag, elbow";
+    "gyr_scale_rw, girdle0, girdle_rw, mount0, mount_rw, elbow_gate, elbow_memory, elbow_known, "
+    "elbow_fit_max, elbow_axes_sigma, elbow_rate_floor, elbow_corr, cal_tilt0, aux_period (integer "
+    "1-100); switches (0/1): range_bias, acc_bias, "
+    "mag_bias, gyr_scale, girdle, mount, acc_kin, mag, elbow, mount_follow";
 
 /// Sets the parameter `name` (SI units, as the ArmFusionParams member it names) to `value`.
 /// Nothing changes unless kOk.
@@ -40,6 +43,7 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
                                         {"shoulder_rw", &P::shoulder_rw_m_rt_s},
                                         {"range_bias_rw", &P::range_bias_rw_m_rt_s},
                                         {"att0", &P::att0_sigma_rad},
+                                        {"att0_given", &P::att0_given_sigma_rad},
                                         {"bias0", &P::bias0_sigma_rad_s},
                                         {"shoulder0", &P::shoulder0_sigma_m},
                                         {"range_bias0", &P::range_bias0_sigma_m},
@@ -68,7 +72,20 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
                                         {"girdle0", &P::girdle0_sigma_m_per_rad},
                                         {"girdle_rw", &P::girdle_rw_m_per_rad_rt_s},
                                         {"mount0", &P::mount0_sigma_rad},
-                                        {"mount_rw", &P::mount_rw_rad_rt_s}};
+                                        {"mount_rw", &P::mount_rw_rad_rt_s},
+                                        {"elbow_gate", &P::elbow_gate_chi2},
+                                        {"cal_tilt0", &P::calibration_pose_tilt_sigma_rad}};
+  struct AxesNumber {
+    const char* name;
+    T kernels::ElbowAxesParams<T>::*member;
+  };
+  using A = kernels::ElbowAxesParams<T>;
+  static constexpr AxesNumber kAxesNumbers[] = {{"elbow_memory", &A::memory_s},
+                                                {"elbow_known", &A::flexion_known_rad},
+                                                {"elbow_fit_max", &A::fit_rms_max},
+                                                {"elbow_axes_sigma", &A::constraint_sigma},
+                                                {"elbow_rate_floor", &A::rate_floor_rad_s},
+                                                {"elbow_corr", &A::correlation_s}};
   struct Switch {
     const char* name;
     bool kernels::ArmFusionParams<T>::*member;
@@ -81,10 +98,17 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
                                          {"mount", &P::estimate_mount},
                                          {"acc_kin", &P::acc_compensate_kinematics},
                                          {"mag", &P::use_magnetometer},
-                                         {"elbow", &P::use_elbow_constraint}};
+                                         {"elbow", &P::use_elbow_constraint},
+                                         {"mount_follow", &P::mount_follows_acc_bias}};
   for (const Number& n : kNumbers) {
     if (std::strcmp(name, n.name) == 0) {
       p.*n.member = T(value);
+      return BestSetStatus::kOk;
+    }
+  }
+  for (const AxesNumber& n : kAxesNumbers) {
+    if (std::strcmp(name, n.name) == 0) {
+      p.elbow_axes.*n.member = T(value);
       return BestSetStatus::kOk;
     }
   }

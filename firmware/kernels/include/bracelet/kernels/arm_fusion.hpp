@@ -112,6 +112,8 @@
 #include <Eigen/Core>
 
 #include "bracelet/kernels/arm_model.hpp"
+#include "bracelet/kernels/calibration_pose.hpp"
+#include "bracelet/kernels/joint_axes.hpp"
 #include "bracelet/kernels/quaternion.hpp"
 #include "bracelet/kernels/scalar.hpp"
 #include "bracelet/kernels/uwb_range_model.hpp"
@@ -181,7 +183,11 @@ struct ArmFusionParams {
   /// Range-bias random walk [m/sqrt(s)]. Default 1e-4 (antenna delay drifts with temperature).
   T range_bias_rw_m_rt_s = T(1e-4);
   // ---- initial standard deviations (reset())
-  T att0_sigma_rad = T(0.05);      ///< [rad], about 3 deg (acc/mag or mocap initial pose)
+  T att0_sigma_rad = T(0.05);  ///< [rad], about 3 deg (the still start's acc/mag pose)
+  /// [rad] of a given start pose (motion capture, ArmFusionStart::pose_given). Default 0.01 (0.6
+  /// deg): the reference's own accuracy; with 3 deg the still start's accelerometer, bias and
+  /// all, would tilt a pose that was right.
+  T att0_given_sigma_rad = T(0.01);
   T bias0_sigma_rad_s = T(0.003);  ///< [rad/s], after the still-period mean
   /// [m] around arm.json's shoulder_nominal_m: the nominal is a measurement (3 mm: a marker or a
   /// calibration pose); the range biases are not separable from a free shoulder at 5 cm ranges.
@@ -266,7 +272,23 @@ struct ArmFusionParams {
   T mag_innov_tol_rad = T(0.03);
   // ---- elbow constraint
   bool use_elbow_constraint = true;
-  T elbow_sigma_rad = T(0.03);  ///< [rad]: carrying angle, mounting error
+  /// Noise of the constraint j1^T (M - mean M) j2 per 100 Hz sample [rad]: the relative
+  /// orientation's error and a real elbow's departure from two fixed axes.
+  T elbow_sigma_rad = T(0.03);
+  /// The elbow's axes, estimated from the motion (joint_axes.hpp); their sample period is the
+  /// window's (aux_period_ticks * sample_period_s, set at reset).
+  ElbowAxesParams<T> elbow_axes{};
+  /// Chi-square gate on the constraint's innovation (its variance with the axes' share): a window
+  /// whose data contradict the constraint is not applied (counted in elbow_gated).
+  T elbow_gate_chi2 = T(9);
+  // ---- mounting (the calibration pose, calibration_pose.hpp)
+  /// When the mountings came from the still start's accelerometer and magnetometer, they follow
+  /// those sensors' bias states (FusionMounting), so that what the ranges learn of a bias corrects
+  /// the mounting too. false: held at the calibration's.
+  bool mount_follows_acc_bias = true;
+  /// How well the hanging pose puts the segments' frames on the navigation frame: tilt [rad].
+  /// Default 0.02 (about 1 deg).
+  T calibration_pose_tilt_sigma_rad = T(0.02);
   // ---- update rate of the accelerometer, magnetometer and elbow updates
   /// One tilt, heading and elbow update per segment every aux_period_ticks propagations, on the
   /// window's mean (design note, "Windows"): the tilt and heading models take the mean of the
@@ -313,7 +335,9 @@ struct ArmFusionCounters {
   std::uint32_t ranges_applied = 0, ranges_rejected = 0, ranges_invalid = 0;
   std::uint32_t acc_applied = 0, acc_rejected = 0;
   std::uint32_t mag_applied = 0, mag_disturbed = 0, mag_gated = 0;
-  std::uint32_t elbow_applied = 0;
+  /// Elbow windows: applied; suspended (the axes not known well enough, or the two-axis fit off);
+  /// gated (the window's data contradicted the constraint).
+  std::uint32_t elbow_applied = 0, elbow_suspended = 0, elbow_gated = 0;
   std::uint32_t numerical_faults = 0, gyr_skipped = 0;
 };
 
@@ -329,6 +353,52 @@ struct ArmFusionWindow {
   Mat3<T> mag_c_sum = Mat3<T>::Zero();
   int mag_n = 0;
   bool mag_disturbed = false;  ///< a sample of the window failed the norm / dip check
+};
+
+/// How the units' mountings (ArmFusionNominal::mount_*) are held. Without the mounting states
+/// (estimate_mount) they are the calibration's, and when that came from the still start's
+/// accelerometer and magnetometer they follow those sensors' bias states: q_m = q_m_cal (x)
+/// Exp(J_a (b_a - b_a_cal) + J_m (b_m - b_m_cal)), J_a and J_m of mount_bias_jacobians at the
+/// still start's means.
+template <typename T>
+struct FusionMounting {
+  bool follows_acc_bias = false;
+  Quat<T> cal_ua = quat_identity<T>(), cal_fa = quat_identity<T>();
+  Vec3<T> ba_cal_ua = Vec3<T>::Zero(), ba_cal_fa = Vec3<T>::Zero();
+  Vec3<T> bm_cal_ua = Vec3<T>::Zero(), bm_cal_fa = Vec3<T>::Zero();
+  Mat3<T> j_ua = Mat3<T>::Zero(), j_fa = Mat3<T>::Zero();    ///< d dm / d b_a [rad / (m/s^2)]
+  Mat3<T> jm_ua = Mat3<T>::Zero(), jm_fa = Mat3<T>::Zero();  ///< d dm / d b_m [rad / uT]
+  /// The mounting's offset from its calibration: phi = J_a (b_a - b_a_cal) + J_m (b_m - b_m_cal).
+  Vec3<T> phi(const ArmFusionNominal<T>& x, Segment s) const {
+    return s == Segment::kUpperArm ? Vec3<T>(j_ua * Vec3<T>(x.ba_ua_m_s2 - ba_cal_ua) +
+                                             jm_ua * Vec3<T>(x.bm_ua_uT - bm_cal_ua))
+                                   : Vec3<T>(j_fa * Vec3<T>(x.ba_fa_m_s2 - ba_cal_fa) +
+                                             jm_fa * Vec3<T>(x.bm_fa_uT - bm_cal_fa));
+  }
+};
+
+/// Where the filter starts: the still start's result (calibration_pose.hpp) or given poses.
+template <typename T>
+struct ArmFusionStart {
+  Quat<T> q_nav_ua = quat_identity<T>(), q_nav_fa = quat_identity<T>();  ///< unit orientations
+  Vec3<T> b_ua_rad_s = Vec3<T>::Zero(), b_fa_rad_s = Vec3<T>::Zero();    ///< gyro biases
+  /// A clean field sample in the upper-arm unit's frame (zero: learn from the first sample).
+  Vec3<T> mag_ref_uT = Vec3<T>::Zero();
+  /// The mountings (q_seg_unit); identity: the paper's sensor = segment frame.
+  Quat<T> mount_ua = quat_identity<T>(), mount_fa = quat_identity<T>();
+  /// True when the mountings and the orientations came from the still start's means acc_rest_*
+  /// and mag_rest_* (mag_rest_valid: with a field): the mounting and the attitude then share those
+  /// sensors' bias errors.
+  bool from_accelerometer = false;
+  Vec3<T> acc_rest_ua_m_s2 = Vec3<T>::Zero(), acc_rest_fa_m_s2 = Vec3<T>::Zero();
+  Vec3<T> mag_rest_ua_uT = Vec3<T>::Zero(), mag_rest_fa_uT = Vec3<T>::Zero();
+  bool mag_rest_valid = false;
+  /// True when the orientations are given (a motion-capture start, as the paper's): their
+  /// initial sigma is att0_given_sigma_rad instead of att0_sigma_rad.
+  bool pose_given = false;
+  /// Axes the recording gives (unit frames) or null: priors of the elbow's axes.
+  const Vec3<T>* elbow_axis_ua = nullptr;
+  const Vec3<T>* pronation_axis_fa = nullptr;
 };
 
 template <typename T>
@@ -352,6 +422,16 @@ struct ArmFusionState {
   int aux_left = 0;
   ArmFusionWindow<T> window[2];
   ArmFusionCounters counters;
+  FusionMounting<T> mounting;  ///< how the mountings are held (reset())
+  ElbowAxes<T> elbow_axes;     ///< the elbow's axes from the motion
+  bool elbow_active = false;   ///< the last elbow window applied the constraint
+  /// The window's data for the elbow's axes: the sum of the relative rate w_rel = M w_fa - w_ua
+  /// (upper-arm unit frame) [rad/s], of |w_fa|^2 [rad^2/s^2], their count, and M at the window's
+  /// middle.
+  Vec3<T> elbow_w_rel_sum = Vec3<T>::Zero();
+  T elbow_w_fa2_sum = T(0);
+  int elbow_n = 0;
+  Mat3<T> elbow_m_mid = Mat3<T>::Identity();
 };
 
 /// The two off-identity blocks of one propagation's F = I + G: d dth / d db = -C(q) dt per
@@ -483,31 +563,35 @@ inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusio
 
 // ---- Measurement models (pure functions of the nominal state; Jacobians tested by FD) ---------
 
-/// Humeral elevation e [rad]: the angle between the upper arm's long axis h = C_ua [0 0 -1]
-/// (shoulder to elbow) and straight down, e = atan2(|h_xy|, -h_z) (0 hanging, pi/2 horizontal).
-/// de_dth: its derivative on dth_ua (h' = h + dth x h); set to zero within 1e-3 rad of hanging,
-/// where e, like |x|, has no derivative (the girdle term is g e with |g| of cm/rad there).
+/// Humeral elevation e [rad]: the angle between the upper arm's long axis h = C_ua a (shoulder to
+/// elbow; a its direction in the unit's frame, M^T [0 0 -1] through the mounting) and straight
+/// down, e = atan2(|h_xy|, -h_z) (0 hanging, pi/2 horizontal). de_dth: its derivative on dth_ua
+/// (h' = h + dth x h); set to zero within 1e-3 rad of hanging, where e, like |x|, has no
+/// derivative (the girdle term is g e with |g| of cm/rad there).
+/// de_dh (may be null) receives the derivative on the nav-frame axis h itself (zero where de_dth
+/// is), for the mounting's share: a' = a + [a]x dm gives de = de_dh C_ua [a]x dm.
 template <typename T>
-inline T fusion_humeral_elevation(const Quat<T>& q_nav_ua, Eigen::Matrix<T, 1, 3>& de_dth) {
-  const Vec3<T> h = quat_rotate(q_nav_ua, Vec3<T>(T(0), T(0), T(-1)));
+inline T fusion_humeral_elevation(const Quat<T>& q_nav_ua, const Vec3<T>& axis_unit,
+                                  Eigen::Matrix<T, 1, 3>& de_dth,
+                                  Eigen::Matrix<T, 1, 3>* de_dh = nullptr) {
+  const Vec3<T> h = quat_rotate(q_nav_ua, axis_unit);
   const T rho = norm(Vec3<T>(h(0), h(1), T(0)));
   const T c = -h(2);
   de_dth.setZero();
+  if (de_dh != nullptr) de_dh->setZero();
   if (rho > T(1e-3)) {
     const T d = rho * rho + c * c;
-    const Eigen::Matrix<T, 1, 3> de_dh(c * h(0) / rho / d, c * h(1) / rho / d, rho / d);
-    de_dth = -(de_dh * skew(h));
+    const Eigen::Matrix<T, 1, 3> g(c * h(0) / rho / d, c * h(1) / rho / d, rho / d);
+    de_dth = -(g * skew(h));
+    if (de_dh != nullptr) *de_dh = g;
   }
   return fusion_atan2(rho, c);
 }
 
-/// The glenohumeral centre: s + g e (the shoulder girdle lifts and protracts it as the arm is
-/// raised; scapulohumeral rhythm).
+/// The same with the segment's axis the unit's -z (the mounting identity).
 template <typename T>
-inline Vec3<T> fusion_shoulder_centre(const ArmFusionNominal<T>& x) {
-  Eigen::Matrix<T, 1, 3> unused;
-  return Vec3<T>(x.shoulder_nav_m +
-                 x.girdle_m_per_rad * fusion_humeral_elevation(x.q_nav_ua, unused));
+inline T fusion_humeral_elevation(const Quat<T>& q_nav_ua, Eigen::Matrix<T, 1, 3>& de_dth) {
+  return fusion_humeral_elevation(q_nav_ua, Vec3<T>(T(0), T(0), T(-1)), de_dth);
 }
 
 /// A segment-frame vector in the unit's frame: C(q_m)^T v (q_unit = q_seg (x) q_m).
@@ -516,29 +600,43 @@ inline Vec3<T> fusion_seg_in_unit(const Quat<T>& q_m, const Vec3<T>& v_seg) {
   return quat_rotate(quat_conj(q_m), v_seg);
 }
 
+/// The glenohumeral centre: s + g e (the shoulder girdle lifts and protracts it as the arm is
+/// raised; scapulohumeral rhythm), e of the upper-arm segment through the mounting.
+template <typename T>
+inline Vec3<T> fusion_shoulder_centre(const ArmFusionNominal<T>& x) {
+  Eigen::Matrix<T, 1, 3> unused;
+  const Vec3<T> axis = fusion_seg_in_unit(x.mount_ua, Vec3<T>(T(0), T(0), T(-1)));
+  return Vec3<T>(x.shoulder_nav_m +
+                 x.girdle_m_per_rad * fusion_humeral_elevation(x.q_nav_ua, axis, unused));
+}
+
+/// Keeps the mountings on the bias states when they follow them (FusionMounting). Called after
+/// every injection.
+template <typename T>
+inline void fusion_sync_mounts(ArmFusionNominal<T>& x, const FusionMounting<T>& m) {
+  if (!m.follows_acc_bias) return;
+  x.mount_ua = quat_normalized(quat_mul(m.cal_ua, fusion_quat_exp(m.phi(x, Segment::kUpperArm))));
+  x.mount_fa = quat_normalized(quat_mul(m.cal_fa, fusion_quat_exp(m.phi(x, Segment::kForearm))));
+}
+
 /// The segment-fixed lever vectors of the chain, in the unit frames: the upper-arm unit's offset
 /// from the shoulder, the elbow from the shoulder ([0 0 -L_ua]) and the forearm unit's offset from
-/// the elbow; rotated into the units through the mountings (M^T o) when with_mount. The one place
-/// the range model, the chain's linear acceleration and the node's position variance take them.
+/// the elbow, rotated into the units through the mountings (M^T o). The one place the range model,
+/// the chain's linear acceleration and the node's position variance take them.
 template <typename T>
 struct FusionLevers {
   Vec3<T> ua_m, elbow_m, fa_m;
 };
 
 template <typename T>
-inline FusionLevers<T> fusion_unit_levers(const ArmParams<T>& arm, const ArmFusionNominal<T>& x,
-                                          bool with_mount) {
-  FusionLevers<T> l{arm.upper_arm.offset_m, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m),
-                    arm.forearm.offset_m};
-  if (with_mount) {
-    l.ua_m = fusion_seg_in_unit(x.mount_ua, l.ua_m);
-    l.elbow_m = fusion_seg_in_unit(x.mount_ua, l.elbow_m);
-    l.fa_m = fusion_seg_in_unit(x.mount_fa, l.fa_m);
-  }
-  return l;
+inline FusionLevers<T> fusion_unit_levers(const ArmParams<T>& arm, const ArmFusionNominal<T>& x) {
+  return FusionLevers<T>{
+      fusion_seg_in_unit(x.mount_ua, arm.upper_arm.offset_m),
+      fusion_seg_in_unit(x.mount_ua, Vec3<T>(T(0), T(0), -arm.upper_arm_length_m)),
+      fusion_seg_in_unit(x.mount_fa, arm.forearm.offset_m)};
 }
 
-/// Range from `tag` to `anchor` (index 0..3) a time `age_s` before the state's time, the segment
+/// Range from `tag` to `anchor` (index 0..3) a time `age_s` before the state's time, the unit
 /// orientations rotated back by the bias-corrected body rates w = gyr - b over age_s.
 /// r = |tag - a| + c[tag][anchor]; tag = s + g e + C_ua' v_ua (upper arm) or
 /// s + g e + C_ua' M_ua^T [0 0 -L_ua] + C_fa' v_fa (forearm), C' = C(q (x) Exp(-w age)) the
@@ -548,12 +646,15 @@ inline FusionLevers<T> fusion_unit_levers(const ArmParams<T>& arm, const ArmFusi
 /// dth_fa, I on ds, e I on dg, 1 on dc, C' [M^T o]x on dm (M^T o the segment part of v: C_m^T
 /// with q_m (x) Exp(dm) is Exp(-dm) M^T), and through the back-rotation on db
 /// (d/db (Exp((b - w_raw) age) v) = -age [R' v]x, first order in the back-rotation angle).
-/// with_girdle / with_mount false: those terms and their columns are skipped (held states).
+/// with_girdle / with_mount false: those columns are skipped (held states); the nominal mountings
+/// are always applied. A mounting that follows the accelerometer bias (mounting, may be null) adds
+/// C' [M^T o]x J on b_a.
 template <typename T>
 inline FusionScalarModel<T> fusion_range_model(
     const ArmParams<T>& arm, const ArmFusionNominal<T>& x, Segment tag, int anchor_index,
     const UwbAnchor<T>& anchor, const Vec3<T>& gyr_ua_rad_s, const Vec3<T>& gyr_fa_rad_s, T age_s,
-    T sigma_m, T min_distance_m, bool with_girdle = true, bool with_mount = true) {
+    T sigma_m, T min_distance_m, bool with_girdle = true, bool with_mount = true,
+    const FusionMounting<T>* mounting = nullptr) {
   using I = ArmFusionIdx;
   FusionScalarModel<T> m;
   const Vec3<T> w_ua = gyr_ua_rad_s - x.b_ua_rad_s, w_fa = gyr_fa_rad_s - x.b_fa_rad_s;
@@ -561,13 +662,15 @@ inline FusionScalarModel<T> fusion_range_model(
   const Quat<T> dq_fa = fusion_quat_exp(Vec3<T>(w_fa * (-age_s)));
   const Mat3<T> R_ua = quat_to_rotmat(dq_ua), R_fa = quat_to_rotmat(dq_fa);
   const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
+  // Lever vectors in the (back-rotated) unit frames; o_*: their segment-fixed parts.
+  const FusionLevers<T> lev = fusion_unit_levers(arm, x);
   // with_girdle false (the girdle held at zero): the girdle term and its columns are skipped.
-  Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero();
-  const T elevation = with_girdle ? fusion_humeral_elevation(x.q_nav_ua, de_dth) : T(0);
+  Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero(), de_dh = de_dth;
+  const Vec3<T> axis_ua = lev.elbow_m / arm.upper_arm_length_m;  // the segment's axis, unit frame
+  const T elevation =
+      with_girdle ? fusion_humeral_elevation(x.q_nav_ua, axis_ua, de_dth, &de_dh) : T(0);
   Vec3<T> p = x.shoulder_nav_m;
   if (with_girdle) p += x.girdle_m_per_rad * elevation;
-  // Lever vectors in the (back-rotated) unit frames; o_*: their segment-fixed parts.
-  const FusionLevers<T> lev = fusion_unit_levers(arm, x, with_mount);
   const Vec3<T>& o_ua = tag == Segment::kUpperArm ? lev.ua_m : lev.elbow_m;
   const Vec3<T>& o_fa = lev.fa_m;
   Vec3<T> v_ua, v_fa = Vec3<T>::Zero();
@@ -591,11 +694,31 @@ inline FusionScalarModel<T> fusion_range_model(
   m.H.template segment<3>(I::kAttUa) = -(u * skew(n_ua));
   if (with_girdle) m.H.template segment<3>(I::kAttUa) += (u * x.girdle_m_per_rad) * de_dth;
   m.H.template segment<3>(I::kBiasUa) = -(u * C_ua * skew(rv_ua)) * age_s;
-  if (with_mount) m.H.template segment<3>(I::kMountUa) = u * C_ua * R_ua * skew(o_ua);
+  const bool follow = mounting != nullptr && mounting->follows_acc_bias;
+  // A following mounting: d dm / d db = Jr(phi) J (J = J_a on b_a, J_m on b_m), phi its offset
+  // from the calibration (FusionMounting::phi) and Jr = I - [phi]x / 2 the right Jacobian of Exp
+  // (to first order in phi).
+  auto add_follow = [&](const Eigen::Matrix<T, 1, 3>& hm, Segment s) {
+    const Mat3<T> jr = Mat3<T>::Identity() - skew(mounting->phi(x, s)) * T(0.5);
+    const bool ua = s == Segment::kUpperArm;
+    m.H.template segment<3>(I::acc_bias(s)) += hm * jr * (ua ? mounting->j_ua : mounting->j_fa);
+    m.H.template segment<3>(I::mag_bias(s)) += hm * jr * (ua ? mounting->jm_ua : mounting->jm_fa);
+  };
+  if (with_mount || follow) {
+    Eigen::Matrix<T, 1, 3> hm_ua = u * C_ua * R_ua * skew(o_ua);
+    if (with_girdle)  // the girdle's elevation of the segment's axis a: de = de_dh C_ua [a]x dm
+      hm_ua += (u * x.girdle_m_per_rad) * (de_dh * C_ua * skew(axis_ua));
+    if (with_mount) m.H.template segment<3>(I::kMountUa) = hm_ua;
+    if (follow) add_follow(hm_ua, Segment::kUpperArm);
+  }
   if (tag == Segment::kForearm) {
     m.H.template segment<3>(I::kAttFa) = -(u * skew(n_fa));
     m.H.template segment<3>(I::kBiasFa) = -(u * C_fa * skew(rv_fa)) * age_s;
-    if (with_mount) m.H.template segment<3>(I::kMountFa) = u * C_fa * R_fa * skew(o_fa);
+    if (with_mount || follow) {
+      const Eigen::Matrix<T, 1, 3> hm_fa = u * C_fa * R_fa * skew(o_fa);
+      if (with_mount) m.H.template segment<3>(I::kMountFa) = hm_fa;
+      if (follow) add_follow(hm_fa, Segment::kForearm);
+    }
   }
   m.H.template segment<3>(I::kShoulder) = u;
   if (with_girdle) m.H.template segment<3>(I::kGirdle) = u * elevation;
@@ -606,18 +729,15 @@ inline FusionScalarModel<T> fusion_range_model(
 
 /// Joints, units and tags of a nominal state, by the range model's geometry: arm_forward of the
 /// segment orientations q_seg = q (x) q_m^* (the girdle term included when estimated), the tags on
-/// the units' lever arms (C(q) tag offset). With the mounting held, arm_forward of q itself.
+/// the units' lever arms (C(q) tag offset).
 template <typename T>
 inline ArmPose<T> fusion_pose(const ArmParams<T>& arm, const ArmFusionNominal<T>& x,
-                              bool with_girdle, bool with_mount) {
+                              bool with_girdle) {
   ArmParams<T> a = arm;
   a.shoulder_nav_m = with_girdle ? fusion_shoulder_centre(x) : x.shoulder_nav_m;
-  if (!with_mount) return arm_forward(a, x.q_nav_ua, x.q_nav_fa);
-  ArmPose<T> p = arm_forward(a, quat_mul(x.q_nav_ua, quat_conj(x.mount_ua)),
-                             quat_mul(x.q_nav_fa, quat_conj(x.mount_fa)));
-  p.tag_ua_m = p.unit_ua_m + quat_rotate(x.q_nav_ua, arm.upper_arm.tag_offset_m);
-  p.tag_fa_m = p.unit_fa_m + quat_rotate(x.q_nav_fa, arm.forearm.tag_offset_m);
-  return p;
+  a.upper_arm.q_seg_unit = x.mount_ua;
+  a.forearm.q_seg_unit = x.mount_fa;
+  return arm_forward_units(a, x.q_nav_ua, x.q_nav_fa);
 }
 
 /// Tilt: w = C(q) (f - b_a), v = w - a_lin, u = v / |v| (gravity's direction, up); the model
@@ -681,34 +801,24 @@ inline FusionScalarModel<T> fusion_heading_model(const ArmFusionNominal<T>& x, S
   return fusion_heading_model_nav(seg, Vec3<T>(C * Vec3<T>(mag_uT - x.bm(seg))), C, variance);
 }
 
-/// Elbow hinge + pronation: h = (C_ua M_ua^T e_x) . (C_fa M_fa^T e_z), 0 for segment
-/// orientations with q_seg_ua^* q_seg_fa = Rx(a) Rz(b) (q_seg = q_unit (x) q_m^*).
-/// H = -(b x a) on dth_ua, (b x a) on dth_fa with a, b the two segment axes in the nav frame;
-/// b^T C_ua [M_ua^T e_x]x on dm_ua, a^T C_fa [M_fa^T e_z]x on dm_fa (with_mount).
+/// Elbow, two fixed axes (joint_axes.hpp): h = (C_ua j1) . (C_fa j2) - c with j1 the flexion axis
+/// in the upper-arm unit's frame, j2 the pronation axis in the forearm unit's, c = j1^T mean(M) j2
+/// the constraint's constant; 0 for every flexion and pronation. H = -(b x a) on dth_ua, (b x a)
+/// on dth_fa with a = C_ua j1, b = C_fa j2 (q = Exp(dth) q_est). The axes are in the units' frames:
+/// the mountings do not enter.
 template <typename T>
-inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, T variance,
-                                               bool with_mount = true) {
+inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, const Vec3<T>& j1_ua,
+                                               const Vec3<T>& j2_fa, T c, T variance) {
   using I = ArmFusionIdx;
   FusionScalarModel<T> m;
-  Vec3<T> ex(T(1), T(0), T(0)), ez(T(0), T(0), T(1));
-  if (with_mount) {
-    ex = fusion_seg_in_unit(x.mount_ua, ex);
-    ez = fusion_seg_in_unit(x.mount_fa, ez);
-  }
-  const Vec3<T> a = quat_rotate(x.q_nav_ua, ex);
-  const Vec3<T> b = quat_rotate(x.q_nav_fa, ez);
+  const Vec3<T> a = quat_rotate(x.q_nav_ua, j1_ua);
+  const Vec3<T> b = quat_rotate(x.q_nav_fa, j2_fa);
   const Vec3<T> bxa = b.cross(a);
-  m.predicted = a.dot(b);
+  m.predicted = a.dot(b) - c;
   m.H.template segment<3>(I::kAttUa) = -bxa.transpose();
   m.H.template segment<3>(I::kAttFa) = bxa.transpose();
-  if (with_mount) {  // b^T C_ua [ex]x = (C_ua^T b)^T [ex]x, and the same for the forearm
-    const Vec3<T> b_ua = quat_rotate(quat_conj(x.q_nav_ua), b);
-    const Vec3<T> a_fa = quat_rotate(quat_conj(x.q_nav_fa), a);
-    m.H.template segment<3>(I::kMountUa) = b_ua.transpose() * skew(ex);
-    m.H.template segment<3>(I::kMountFa) = a_fa.transpose() * skew(ez);
-  }
   m.variance = variance;
-  m.valid = all_finite(a) && all_finite(b);
+  m.valid = all_finite(a) && all_finite(b) && is_finite(c);
   return m;
 }
 
@@ -767,28 +877,47 @@ class ArmFusion {
   }
 
   /// Starts from orientations, gyro biases and the nominal shoulder (arm.shoulder_nav_m), with
-  /// the initial covariance of Params. mag_ref_uT: a clean field sample in the body frame of
-  /// q_nav_ua (e.g. the still-period mean) for the disturbance reference; zero = learn from the
-  /// first magnetometer sample.
+  /// the initial covariance of Params, the mountings identity (sensor = segment frame).
+  /// mag_ref_uT: a clean field sample in the body frame of q_nav_ua (e.g. the still-period mean)
+  /// for the disturbance reference; zero = learn from the first magnetometer sample.
   void reset(const Quat<T>& q_nav_ua, const Quat<T>& q_nav_fa, const Vec3<T>& b_ua_rad_s,
              const Vec3<T>& b_fa_rad_s, const Vec3<T>& mag_ref_uT = Vec3<T>::Zero()) {
+    ArmFusionStart<T> s;
+    s.q_nav_ua = q_nav_ua;
+    s.q_nav_fa = q_nav_fa;
+    s.b_ua_rad_s = b_ua_rad_s;
+    s.b_fa_rad_s = b_fa_rad_s;
+    s.mag_ref_uT = mag_ref_uT;
+    reset(s);
+  }
+
+  /// Starts from the calibration pose (or given poses): orientations, gyro biases, the mountings,
+  /// the nominal shoulder (arm.shoulder_nav_m) and the initial covariance of Params. When the
+  /// mountings came from the still start's accelerometer (start.from_accelerometer), a bias error
+  /// of that accelerometer tilts the mounting and the attitude alike: the initial covariance says
+  /// so (dth = C(q) dm, dm = J dba + the pose's own tilt + the heading), and the mounting's tilt
+  /// follows the bias state (mount_follows_acc_bias).
+  void reset(const ArmFusionStart<T>& start) {
     // Rebuilt in place: `state_ = State{}` made a State temporary (P is 50 x 50: 10 KB in float)
     // on the stack, the deepest frame of the MCU image. State holds no resources (fixed-size Eigen
     // and scalars), so ending its lifetime without a destructor call is well defined.
     static_assert(std::is_trivially_destructible_v<State>, "ArmFusionState must hold no resources");
     ::new (static_cast<void*>(&state_)) State();
-    state_.x.q_nav_ua = quat_normalized(q_nav_ua);
-    state_.x.q_nav_fa = quat_normalized(q_nav_fa);
-    state_.x.b_ua_rad_s = b_ua_rad_s;
-    state_.x.b_fa_rad_s = b_fa_rad_s;
+    state_.x.q_nav_ua = quat_normalized(start.q_nav_ua);
+    state_.x.q_nav_fa = quat_normalized(start.q_nav_fa);
+    state_.x.b_ua_rad_s = start.b_ua_rad_s;
+    state_.x.b_fa_rad_s = start.b_fa_rad_s;
     state_.x.shoulder_nav_m = arm_.shoulder_nav_m;
+    state_.x.mount_ua = quat_normalized(start.mount_ua);
+    state_.x.mount_fa = quat_normalized(start.mount_fa);
     // A full first window: the samples before the first propagation join it too.
     state_.aux_left = params_.aux_period_ticks > 1 ? params_.aux_period_ticks : 0;
     for (int i = 0; i < Idx::kAnchors * Idx::kTags; ++i) {
       state_.x.range_bias_m(i) = anchors_[i % Idx::kAnchors].range_bias_m;
     }
     FusionVec<T> d = FusionVec<T>::Zero();
-    const T a2 = params_.att0_sigma_rad * params_.att0_sigma_rad;
+    const T a0 = start.pose_given ? params_.att0_given_sigma_rad : params_.att0_sigma_rad;
+    const T a2 = a0 * a0;
     const T b2 = params_.bias0_sigma_rad_s * params_.bias0_sigma_rad_s;
     const T s2 = params_.shoulder0_sigma_m * params_.shoulder0_sigma_m;
     const T c2 = params_.estimate_range_bias
@@ -816,7 +945,17 @@ class ArmFusion {
         params_.estimate_mount ? params_.mount0_sigma_rad * params_.mount0_sigma_rad : T(0);
     for (int i = Idx::kMountUa; i < kArmFusionN; ++i) d(i) = m2;
     state_.P = d.asDiagonal();
-    if (all_finite(mag_ref_uT) && norm(mag_ref_uT) > T(0)) set_mag_reference(q_nav_ua, mag_ref_uT);
+    if (start.from_accelerometer) correlate_start(start, a2, ba2, bm2);
+    if (all_finite(start.mag_ref_uT) && norm(start.mag_ref_uT) > T(0))
+      set_mag_reference(start.q_nav_ua, start.mag_ref_uT);
+    // The elbow's axes: priors from the segments' long axes in the unit frames.
+    ElbowAxesParams<T> ep = params_.elbow_axes;
+    ep.sample_period_s =
+        params_.sample_period_s * T(params_.aux_period_ticks > 1 ? params_.aux_period_ticks : 1);
+    state_.elbow_axes = ElbowAxes<T>(ep);
+    state_.elbow_axes.reset(fusion_seg_in_unit(state_.x.mount_ua, Vec3<T>(T(0), T(0), T(1))),
+                            fusion_seg_in_unit(state_.x.mount_fa, Vec3<T>(T(0), T(0), T(1))),
+                            start.elbow_axis_ua, start.pronation_axis_fa);
   }
 
   /// The current window of the accelerometer / magnetometer / elbow updates ends after n more
@@ -869,6 +1008,15 @@ class ArmFusion {
     }
     state_.w_nav_ua_rad_s = wn_ua;
     state_.w_nav_fa_rad_s = wn_fa;
+    if (params_.use_elbow_constraint) {
+      // The elbow's relative rate in the upper-arm unit's frame: C_ua^T (w_fa - w_ua) (nav).
+      const Mat3<T> c_ua = quat_to_rotmat(state_.x.q_nav_ua);
+      state_.elbow_w_rel_sum += c_ua.transpose() * Vec3<T>(wn_fa - wn_ua);
+      state_.elbow_w_fa2_sum += wn_fa.dot(wn_fa);
+      ++state_.elbow_n;
+      if (state_.aux_left == params_.aux_period_ticks / 2)
+        state_.elbow_m_mid = c_ua.transpose() * quat_to_rotmat(state_.x.q_nav_fa);
+    }
     state_.gyr_prev_ua_rad_s = gyr_ua_rad_s;
     state_.gyr_prev_fa_rad_s = gyr_fa_rad_s;
     state_.has_prev_gyr = true;
@@ -957,8 +1105,8 @@ class ArmFusion {
   /// estimated).
   Vec3<T> predicted_linear_acc(Segment seg) const {
     const State& s = state_;
-    // The levers in the unit frames (through the mounting when it is estimated).
-    const FusionLevers<T> lev = fusion_unit_levers(arm_, s.x, params_.estimate_mount);
+    // The levers in the unit frames, through the mountings.
+    const FusionLevers<T> lev = fusion_unit_levers(arm_, s.x);
     const Vec3<T> r_ua = quat_rotate(s.x.q_nav_ua, lev.ua_m);
     auto point_acc = [](const Vec3<T>& w, const Vec3<T>& dw, const Vec3<T>& r) {
       return Vec3<T>(dw.cross(r) + w.cross(Vec3<T>(w.cross(r))));
@@ -1090,16 +1238,51 @@ class ArmFusion {
     return true;
   }
 
-  /// The elbow's anatomical constraint (pseudo-measurement h = 0).
+  /// The elbow's two-axis constraint (pseudo-measurement h = 0), once per window: the window's
+  /// relative orientation joins the axes' data (joint_axes.hpp); the constraint is applied while
+  /// the flexion axis is known and the two-axis fit holds, with its variance grown by the axes'
+  /// share, and gated (a window whose data contradict it is not applied).
   bool update_elbow() {
     if (!params_.use_elbow_constraint || !window_ends()) return false;
+    const Mat3<T> m_rel =
+        quat_to_rotmat(state_.x.q_nav_ua).transpose() * quat_to_rotmat(state_.x.q_nav_fa);
+    ElbowAxes<T>& axes = state_.elbow_axes;
+    T rate_ratio = T(0);
+    if (state_.elbow_n > 0) {
+      const T inv = T(1) / T(state_.elbow_n);
+      // One tick (aux_period 1): M of this tick; else the window's middle one.
+      rate_ratio = axes.add(params_.aux_period_ticks > 1 ? state_.elbow_m_mid : m_rel,
+                            Vec3<T>(state_.elbow_w_rel_sum * inv), state_.elbow_w_fa2_sum * inv);
+    }
+    state_.elbow_w_rel_sum.setZero();
+    state_.elbow_w_fa2_sum = T(0);
+    state_.elbow_n = 0;
+    state_.elbow_active = false;
+    if (!axes.status().known || !axes.status().fits) {
+      ++state_.counters.elbow_suspended;
+      return false;
+    }
+    // The window's own rates against the axes (the newest data, before the fit sees them).
+    if (rate_ratio * rate_ratio > params_.elbow_gate_chi2) {
+      ++state_.counters.elbow_gated;
+      return false;
+    }
     T var = params_.elbow_sigma_rad * params_.elbow_sigma_rad;
     if (params_.aux_period_ticks > 1) var = var / T(params_.aux_period_ticks);
-    const FusionScalarModel<T> m = fusion_elbow_model(state_.x, var, params_.estimate_mount);
+    var += axes.axes_variance(m_rel);
+    const FusionScalarModel<T> m = fusion_elbow_model(
+        state_.x, axes.flexion_axis_ua(), axes.pronation_axis_fa(), axes.constant(), var);
     if (!m.valid) return false;
-    // Never gated (a constraint, not a sensor): gate and Huber threshold beyond any innovation.
-    if (!apply(m, T(0) - m.predicted, T(1000), T(1000), T(1000), nullptr)) return false;
+    // A consider update: the constraint corrects the two attitudes only. Its own model error (a
+    // real elbow's departure from two fixed axes, the axes' error) must not become gyro bias or
+    // scale, which would outlast it.
+    if (!apply(m, T(0) - m.predicted, params_.elbow_gate_chi2, T(1000), T(1000), nullptr,
+               Idx::kBiasUa)) {
+      ++state_.counters.elbow_gated;
+      return false;
+    }
     ++state_.counters.elbow_applied;
+    state_.elbow_active = true;
     return true;
   }
 
@@ -1113,7 +1296,7 @@ class ArmFusion {
       const FusionScalarModel<T> m = fusion_range_model(
           arm_, state_.x, tag, anchor_index, anchors_[anchor_index], state_.gyr_prev_ua_rad_s,
           state_.gyr_prev_fa_rad_s, age_s, params_.range_sigma_m, params_.min_distance_m,
-          params_.estimate_girdle, params_.estimate_mount);
+          params_.estimate_girdle, params_.estimate_mount, &state_.mounting);
       if (m.valid) {
         ok = apply(m, range_m - m.predicted, params_.range_gate_chi2,
                    params_.range_max_innovation_m, params_.range_huber_k, &d);
@@ -1138,9 +1321,7 @@ class ArmFusion {
 
   /// Joints, units and tags of the current estimate.
   /// Held, the girdle and mounting terms are skipped (no elevation to compute on every tick).
-  ArmPose<T> pose() const {
-    return fusion_pose(arm_, state_.x, params_.estimate_girdle, params_.estimate_mount);
-  }
+  ArmPose<T> pose() const { return fusion_pose(arm_, state_.x, params_.estimate_girdle); }
 
  private:
   /// The leading states the propagation and the updates touch: all, or without the trailing
@@ -1155,6 +1336,65 @@ class ArmFusion {
   /// True on the last tick of a window of the accelerometer / magnetometer / elbow updates.
   bool window_ends() const { return params_.aux_period_ticks <= 1 || state_.aux_left == 0; }
 
+  /// The initial covariance of a start from the still start's means (segment = navigation frame
+  /// in the hanging pose, so q = q_m there). Per unit, the bias errors dba, dbm of those sensors
+  /// turn the orientation and the mounting alike, J_a dba + J_m dbm (mount_bias_jacobians), and so
+  /// does the field's own heading error (att0_sigma_rad about the unit's up u): the attitude dth =
+  /// C(q) (J_a dba + J_m dbm + u dpsi), its cross-covariances with the biases C J P_b. With the
+  /// mounting states their block and cross terms too, plus the pose's own tilt
+  /// (calibration_pose_tilt_sigma_rad: the hanging arm a little off the vertical, which the
+  /// accelerometer cannot tell from the mounting). Without them the mounting follows the biases
+  /// (mount_follows_acc_bias).
+  void correlate_start(const ArmFusionStart<T>& start, T a2, T ba2, T bm2) {
+    FusionMat<T>& P = state_.P;
+    for (int seg = 0; seg < 2; ++seg) {
+      const Vec3<T>& f = seg == 0 ? start.acc_rest_ua_m_s2 : start.acc_rest_fa_m_s2;
+      const Vec3<T>& mf = seg == 0 ? start.mag_rest_ua_uT : start.mag_rest_fa_uT;
+      const Quat<T>& q = seg == 0 ? state_.x.q_nav_ua : state_.x.q_nav_fa;
+      Vec3<T> u;
+      if (!normalize_into(f, u)) continue;
+      Mat3<T> Ja, Jm;
+      mount_bias_jacobians(f, mf, start.mag_rest_valid, Ja, Jm);
+      const Mat3<T> C = quat_to_rotmat(q);
+      const Mat3<T> uu = u * u.transpose();
+      // The mounting's error, unit frame, shared with the attitude: the biases' share and the
+      // heading's own (the field's direction, att0).
+      const Mat3<T> Pq = Ja * Ja.transpose() * ba2 + Jm * Jm.transpose() * bm2 + uu * a2;
+      const int ia = seg == 0 ? Idx::kAttUa : Idx::kAttFa;
+      const int ib = seg == 0 ? Idx::kAccBiasUa : Idx::kAccBiasFa;
+      const int ig = seg == 0 ? Idx::kMagBiasUa : Idx::kMagBiasFa;
+      const int im = seg == 0 ? Idx::kMountUa : Idx::kMountFa;
+      const Mat3<T> P_th = C * Pq * C.transpose();
+      const Mat3<T> P_th_ba = C * Ja * ba2, P_th_bm = C * Jm * bm2;
+      P.template block<3, 3>(ia, ia) = (P_th + P_th.transpose()) * T(0.5);
+      P.template block<3, 3>(ia, ib) = P_th_ba;
+      P.template block<3, 3>(ib, ia) = P_th_ba.transpose();
+      P.template block<3, 3>(ia, ig) = P_th_bm;
+      P.template block<3, 3>(ig, ia) = P_th_bm.transpose();
+      if (params_.estimate_mount) {
+        const T t2 =
+            params_.calibration_pose_tilt_sigma_rad * params_.calibration_pose_tilt_sigma_rad;
+        const Mat3<T> P_m = Pq + (Mat3<T>::Identity() - uu) * t2;
+        P.template block<3, 3>(im, im) = P_m;
+        P.template block<3, 3>(im, ib) = Ja * ba2;
+        P.template block<3, 3>(ib, im) = (Ja * ba2).transpose();
+        P.template block<3, 3>(im, ig) = Jm * bm2;
+        P.template block<3, 3>(ig, im) = (Jm * bm2).transpose();
+        P.template block<3, 3>(ia, im) = C * Pq;
+        P.template block<3, 3>(im, ia) = (C * Pq).transpose();
+      } else if (params_.mount_follows_acc_bias) {
+        FusionMounting<T>& m = state_.mounting;
+        m.follows_acc_bias = true;
+        const bool ua = seg == 0;
+        (ua ? m.cal_ua : m.cal_fa) = ua ? state_.x.mount_ua : state_.x.mount_fa;
+        (ua ? m.ba_cal_ua : m.ba_cal_fa) = ua ? state_.x.ba_ua_m_s2 : state_.x.ba_fa_m_s2;
+        (ua ? m.bm_cal_ua : m.bm_cal_fa) = ua ? state_.x.bm_ua_uT : state_.x.bm_fa_uT;
+        (ua ? m.j_ua : m.j_fa) = params_.estimate_acc_bias ? Ja : Mat3<T>(Mat3<T>::Zero());
+        (ua ? m.jm_ua : m.jm_fa) = params_.estimate_mag_bias ? Jm : Mat3<T>(Mat3<T>::Zero());
+      }
+    }
+  }
+
   void set_mag_reference(const Quat<T>& q, const Vec3<T>& mag_uT) {
     const T n = norm(mag_uT);
     if (!(n > T(0))) return;
@@ -1165,8 +1405,10 @@ class ArmFusion {
   /// Gate (uwb_update.hpp's gate_and_weight), update (rank1_update), inject. P h^T and
   /// h P h^T are formed once, over h's non-zeros (3 to 25 of the 50; the girdle and mounting
   /// columns only when estimated).
+  /// update_states < N: a consider update (consider_update), the states from there on not
+  /// corrected.
   bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
-             UwbUpdateDiag<T>* diag) {
+             UwbUpdateDiag<T>* diag, int update_states = kArmFusionN) {
     const FusionMat<T>& P = state_.P;
     FusionVec<T> ph = FusionVec<T>::Zero();
     // The girdle and mounting states are the last blocks: held, they are left out of the update
@@ -1208,7 +1450,10 @@ class ArmFusion {
     }
     FusionVec<T> dx = FusionVec<T>::Zero();
     const T r_eff = m.variance / d.weight;
-    d.status = rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y, n_active);
+    d.status = update_states < n_active
+                   ? consider_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y,
+                                                     update_states, n_active)
+                   : rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y, n_active);
     if (d.status != UwbUpdateStatus::kApplied) {
       ++state_.counters.numerical_faults;
       d.rejected = true;
@@ -1224,6 +1469,7 @@ class ArmFusion {
     if (!params_.estimate_acc_bias) dx.template segment<6>(Idx::kAccBiasUa).setZero();
     if (!params_.estimate_mag_bias) dx.template segment<6>(Idx::kMagBiasUa).setZero();
     state_.x = fusion_boxplus(state_.x, dx);  // injection; the reset Jacobian I - [dth/2]x ~ I
+    fusion_sync_mounts(state_.x, state_.mounting);
     if (diag != nullptr) *diag = d;
     return true;
   }

@@ -126,6 +126,44 @@ inline UwbUpdateStatus rank1_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T,
   return UwbUpdateStatus::kApplied;
 }
 
+/// The Schmidt (consider) scalar update: only the leading m states are corrected; the others are
+/// "considered" (their gain is held at zero: a pseudo-measurement whose own model error must not
+/// reach them, such as a joint constraint and the gyro biases). With the gain k = P h^T / s on
+/// the first m states and 0 beyond, the Joseph form (I - k h) P (I - k h)^T + k r k^T, exact for
+/// any gain, is P - k ph^T - ph k^T + s k k^T: the leading block becomes P - ph ph^T / s, the
+/// rows 0..m-1 outside it P - k ph^T (and the columns mirrored), the rest is unchanged. O(m N).
+/// New diagonal elements are checked first (finite, non-negative): a fault changes nothing.
+template <typename T, int N>
+inline UwbUpdateStatus consider_update(VecN<T, N>& dx, MatN<T, N>& P, const VecN<T, N>& ph, T s,
+                                       T y, int m, int n_active = N) {
+  if (!is_finite(y) || !is_finite(s) || !(s > T(0))) return UwbUpdateStatus::kNumericalFault;
+  const int n = n_active < 0 ? 0 : (n_active > N ? N : n_active);
+  const int mm = m < 0 ? 0 : (m > n ? n : m);
+  T k[N > 0 ? N : 1];
+  for (int i = 0; i < mm; ++i) {
+    k[i] = ph(i) / s;
+    const T d = P(i, i) - k[i] * ph(i);
+    if (!is_finite(k[i]) || !is_finite(T(dx(i) + k[i] * y)) || !is_finite(d) || d < T(0))
+      return UwbUpdateStatus::kNumericalFault;
+  }
+  for (int i = 0; i < mm; ++i) dx(i) += k[i] * y;
+  // Leading block (upper triangle, mirrored): P - k ph^T, symmetric as ph ph^T / s.
+  for (int j = 0; j < mm; ++j) {
+    for (int i = 0; i <= j; ++i) {
+      P(i, j) -= k[i] * ph(j);
+      P(j, i) = P(i, j);
+    }
+  }
+  // The rows 0..m-1 against the considered states, and their mirror.
+  for (int j = mm; j < n; ++j) {
+    for (int i = 0; i < mm; ++i) {
+      P(i, j) -= k[i] * ph(j);
+      P(j, i) = P(i, j);
+    }
+  }
+  return UwbUpdateStatus::kApplied;
+}
+
 /// Chi-square gate plus Huber-type down-weighting of one scalar innovation.
 /// e = |y| / sqrt(S) is the normalised innovation. Rejected when e^2 > gate_chi2 or |y| >
 /// max_abs_m. Accepted with weight w = 1 when e <= huber_k, else w = huber_k / e (R is inflated to
