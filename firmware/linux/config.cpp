@@ -154,10 +154,17 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       app::ArmMethod m{};
       if (!app::parse_arm_method(v.c_str(), m)) {
         error = at(key) + "'" + v +
-                "' is not imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_corrected or best";
+                "' is not imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_literal, imu_uwb_corrected "
+                "or best";
         return false;
       }
       c.method = v;
+    } else if (key == "node.mount_calibration") {
+      if (v != "true" && v != "false") {
+        error = at(key) + "'" + v + "' is not true or false";
+        return false;
+      }
+      c.mount_calibration = v == "true";
     } else if (key == "node.orient_filter") {
       if (!kernels::parse_orient_filter(v.c_str(), c.orient_filter)) {
         error = at(key) + "'" + v + "' is not madgwick or best";
@@ -195,6 +202,17 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       if (!need_vec3(c.fa_offset_m, -1.0, 1.0, "[m], each within +-1 m")) return false;
     } else if (key == "arm.forearm.tag_offset_m") {
       if (!need_vec3(c.fa_tag_offset_m, -1.0, 1.0, "[m], each within +-1 m")) return false;
+    } else if (key == "arm.elbow_axis_ua" || key == "arm.pronation_axis_fa") {
+      const bool j1 = key == "arm.elbow_axis_ua";
+      double(&a)[3] = j1 ? c.elbow_axis_ua : c.pronation_axis_fa;
+      if (!need_vec3(a, -1.0, 1.0, "a unit vector")) return false;
+      const double n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+      if (!(n > 0.5)) {
+        error = at(key) + "not a unit vector (norm " + std::to_string(n) + ")";
+        return false;
+      }
+      for (int i = 0; i < 3; ++i) a[i] /= n;
+      c.has_elbow_axes[j1 ? 0 : 1] = true;
     } else if (key == "output.format") {
       if (v == "csv")
         c.output_format = OutputFormat::kCsv;

@@ -94,6 +94,14 @@ bool arm_node_params(const NodeConfig& cfg, app::ArmNodeParams<double>& p, std::
   }
   p.orient_filter = cfg.orient_filter;
   p.best = cfg.best;
+  p.mount_calibration = cfg.mount_calibration;
+  if (cfg.has_elbow_axes[0] != cfg.has_elbow_axes[1]) {
+    error = "arm: elbow_axis_ua and pronation_axis_fa go together (one is missing)";
+    return false;
+  }
+  p.elbow_axes_given = cfg.has_elbow_axes[0];
+  p.elbow_axis_ua = v3(cfg.elbow_axis_ua);
+  p.pronation_axis_fa = v3(cfg.pronation_axis_fa);
   if (cfg.anchors.size() != static_cast<std::size_t>(app::kNodeAnchors)) {
     error = "anchors: the arm loop ranges to exactly 4";
     return false;

@@ -11,11 +11,11 @@
 //     -semihosting-config enable=on,target=native,arg=bracelet-mcu,arg=OUT.bin,arg=METHOD -kernel
 //     IMAGE
 // OUT.bin gets one 106-byte record per tick (no argument: none written); METHOD is one of
-// imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_corrected, best (default imu_uwb_corrected). The
-// console gets the loop's counters, the cost of a tick in instructions and the stack used. Exit
-// code (SYS_EXIT_EXTENDED): 0 the whole trace was replayed without divergence and every record
-// written; 1 the replay diverged, or left records over, or the output failed; 2 the embedded trace
-// is not a packed arm node trace; 3 a CPU fault; 5 init failed; 6 bad arguments.
+// imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_literal, imu_uwb_corrected, best (default
+// imu_uwb_corrected). The console gets the loop's counters, the cost of a tick in instructions and
+// the stack used. Exit code (SYS_EXIT_EXTENDED): 0 the whole trace was replayed without divergence
+// and every record written; 1 the replay diverged, or left records over, or the output failed; 2
+// the embedded trace is not a packed arm node trace; 3 a CPU fault; 5 init failed; 6 bad arguments.
 //
 // Cost: SysTick, which under `-icount shift=0` counts virtual time advanced one nanosecond per
 // instruction; the counts per instruction are calibrated at start with a loop of known length.
@@ -165,7 +165,7 @@ extern "C" int bracelet_main() {
   if (sh::get_cmdline(cmdline, sizeof cmdline) && !parse_cmdline(cmdline, out_path, method)) {
     print(
         line.put("mcu: usage: bracelet-mcu [OUT.bin|-] [METHOD]; METHOD one of imu_euler, "
-                 "imu_rk4, uwb, imu_uwb, imu_uwb_corrected, best\n"));
+                 "imu_rk4, uwb, imu_uwb, imu_uwb_literal, imu_uwb_corrected, best\n"));
     return 6;
   }
 

@@ -94,11 +94,15 @@ int cmd_run_recording(int argc, char** argv) {
   const char* usage =
       "usage: host-sim run-recording DIR --method M --out OUTDIR [--init-from-reference]\n"
       "         [--trace-out FILE] [--orient-filter madgwick|best] [--best-set NAME=VALUE ...]\n"
+      "         [--no-mount-calibration]\n"
       "  Turns the sensor-level recording DIR into HAL traffic through the virtual MPU-9250s and\n"
       "  DW1000s, runs the node loop on it and writes OUTDIR/estimate.csv (t_s,ua_x,..,fa_z per\n"
       "  100 Hz tick) and, with a reference, OUTDIR/summary.json. M: imu_euler, imu_rk4, uwb,\n"
-      "  imu_uwb, imu_uwb_corrected, best. --trace-out saves the HAL traffic (.xz or .gz: "
-      "compressed).\n"
+      "  imu_uwb, imu_uwb_literal, imu_uwb_corrected, best. --trace-out saves the HAL traffic\n"
+      "  (.xz or .gz: compressed).\n"
+      "  The node starts once both units have been still for 2 s (the calibration pose: the arm\n"
+      "  hanging, segment frames = navigation frame), which gives the gyro biases and each unit's\n"
+      "  mounting; --no-mount-calibration takes sensor frame = segment frame (the paper's).\n"
       "  --orient-filter: the segment orientation filter of imu_euler and imu_rk4, madgwick (the\n"
       "  paper's, default) or best (the project's OrientEskf in its place, per unit).\n"
       "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1\n"
@@ -115,7 +119,7 @@ int cmd_run_recording(int argc, char** argv) {
       if (!app::parse_arm_method(argv[++i], opt.method)) {
         std::fprintf(stderr,
                      "run-recording: --method '%s': not one of imu_euler, imu_rk4, uwb, "
-                     "imu_uwb, imu_uwb_corrected, best\n",
+                     "imu_uwb, imu_uwb_literal, imu_uwb_corrected, best\n",
                      argv[i]);
         return 2;
       }
@@ -126,6 +130,8 @@ int cmd_run_recording(int argc, char** argv) {
       trace_out = argv[++i];
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
+    } else if (a == "--no-mount-calibration") {
+      opt.mount_calibration = false;
     } else if (a == "--orient-filter" && i + 1 < argc) {
       if (!kernels::parse_orient_filter(argv[++i], opt.orient_filter)) {
         std::fprintf(stderr, "run-recording: --orient-filter '%s': not madgwick or best\n",
@@ -259,8 +265,9 @@ int cmd_bundle_motions(int argc, char** argv) {
 int cmd_run_bundle(int argc, char** argv) {
   const char* usage =
       "usage: host-sim run-bundle DIR --out OUTDIR [--methods imu_euler,imu_rk4,uwb,imu_uwb,\n"
-      "         imu_uwb_corrected,best] [--init-from-reference] [--no-plots]\n"
+      "         imu_uwb_literal,imu_uwb_corrected,best] [--init-from-reference] [--no-plots]\n"
       "         [--orient-filter madgwick|best] [--best-set NAME=VALUE ...]\n"
+      "         [--no-mount-calibration]\n"
       "  Replays DIR/motionN/node.trace.xz through the node loop with each method; prints the\n"
       "  paper's Tables 1 and 3 shape (per-axis RMSE [cm]) and writes OUTDIR/summary.json,\n"
       "  OUTDIR/motionN/<method>.csv, OUTDIR/motionN/reference.csv and SVG plots.\n"
@@ -269,8 +276,8 @@ int cmd_run_bundle(int argc, char** argv) {
       "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1 (its\n"
       "  summary rows carry \"best_settings\"; names: host-sim/fusion/README.md).\n";
   std::string dir, out_dir;
-  std::string methods = "imu_euler,imu_rk4,uwb,imu_uwb,imu_uwb_corrected,best";
-  bool init_ref = false, plots = true;
+  std::string methods = "imu_euler,imu_rk4,uwb,imu_uwb,imu_uwb_literal,imu_uwb_corrected,best";
+  bool init_ref = false, plots = true, mount_calibration = true;
   kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
   kernels::ArmFusionParams<double> best_params{};
   std::string best_label;
@@ -287,6 +294,8 @@ int cmd_run_bundle(int argc, char** argv) {
       init_ref = true;
     } else if (a == "--no-plots") {
       plots = false;
+    } else if (a == "--no-mount-calibration") {
+      mount_calibration = false;
     } else if (a == "--orient-filter" && i + 1 < argc) {
       if (!kernels::parse_orient_filter(argv[++i], orient_filter)) {
         std::fprintf(stderr, "run-bundle: --orient-filter '%s': not madgwick or best\n", argv[i]);
@@ -340,6 +349,7 @@ int cmd_run_bundle(int argc, char** argv) {
       opt.init_from_reference = init_ref;
       opt.orient_filter = orient_filter;
       opt.best = best_params;
+      opt.mount_calibration = mount_calibration;
       NodeRunOutput out;
       std::fprintf(stderr, "run-bundle: motion %d, %s...\n", motion, app::to_string(m));
       if (!armnode::run_node_replay(tr, d + "/node.trace.xz", meta, opt, out, error) ||

@@ -105,6 +105,10 @@ bool node_params(const Recording& rec, const NodeRunOptions& opt, app::ArmNodePa
   p.orient_filter = opt.orient_filter;
   p.best = opt.best;
   p.arm = rec.arm;
+  p.mount_calibration = opt.mount_calibration;
+  p.elbow_axes_given = rec.has_axes;
+  p.elbow_axis_ua = rec.elbow_axis_ua;
+  p.pronation_axis_fa = rec.pronation_axis_fa;
   for (int a = 0; a < app::kNodeAnchors; ++a)
     p.anchors_nav_m[a] = rec.anchors[static_cast<std::size_t>(a)].p_nav_m;
   if (opt.init_from_reference) {

@@ -33,6 +33,9 @@ struct NodeRunOptions {
   kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
   /// The `best` filter's parameters (ArmNodeParams::best; --best-set).
   kernels::ArmFusionParams<double> best{};
+  /// Each unit's mounting from the calibration pose (ArmNodeParams::mount_calibration); false:
+  /// sensor = segment frame (--no-mount-calibration).
+  bool mount_calibration = true;
   /// Trace header "producer" text (live runs that record).
   std::string producer = "host-sim";
   node::ArmBenchParams bench{};

@@ -104,9 +104,9 @@ void print_paper_tables(const std::vector<RmseRow>& rows) {
   for (const char* unit : {"forearm", "upper_arm"}) {
     print_table("Table 1 (IMU only)", unit, {"imu_euler", "imu_rk4"});
     print_table("Table 3 (IMU, UWB, IMU/UWB; corrected and best beside)", unit,
-                {"imu_rk4", "uwb", "imu_uwb", "imu_uwb_corrected", "best"});
+                {"imu_rk4", "uwb", "imu_uwb", "imu_uwb_literal", "imu_uwb_corrected", "best"});
     // The paper's claim: IMU/UWB below IMU-only on every axis.
-    for (const char* fused : {"imu_uwb", "imu_uwb_corrected", "best"}) {
+    for (const char* fused : {"imu_uwb", "imu_uwb_literal", "imu_uwb_corrected", "best"}) {
       bool have = false, holds = true;
       int below = 0, total = 0;
       for (int m : motions) {

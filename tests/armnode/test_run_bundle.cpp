@@ -44,8 +44,11 @@ const Bundle& bundle(int motion) {
 std::vector<hs::armnode::RmseRow> summary_rows(int motion, bool twice = false) {
   std::vector<hs::armnode::RmseRow> rows;
   const Bundle& b = bundle(motion);
-  for (int i = 0; i < app::kArmMethodCount; ++i) {
-    const auto m = static_cast<app::ArmMethod>(i);
+  // run-bundle's order (host-sim/armnode: its default --methods), which the golden file has.
+  for (const app::ArmMethod m :
+       {app::ArmMethod::kImuEuler, app::ArmMethod::kImuRk4, app::ArmMethod::kUwb,
+        app::ArmMethod::kImuUwb, app::ArmMethod::kImuUwbLiteral, app::ArmMethod::kImuUwbCorrected,
+        app::ArmMethod::kBest}) {
     hs::armnode::NodeRunOptions opt;
     opt.method = m;
     opt.init_from_reference = true;

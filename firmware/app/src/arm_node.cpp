@@ -19,6 +19,8 @@ const char* to_string(ArmMethod m) {
       return "imu_uwb_corrected";
     case ArmMethod::kBest:
       return "best";
+    case ArmMethod::kImuUwbLiteral:
+      return "imu_uwb_literal";
   }
   return "?";
 }

@@ -17,12 +17,16 @@
 // 20 ms after the previous) is counted in samples_lost, the tick number skips it (so the UWB
 // schedule stays on time) and the filters step once more with the sample held.
 //
-// Start: the first `align_ticks` usable samples (2 s; the subject holds still, as in the paper's
-// trials) are the alignment: the gyro bias (eq. 28's b) is their mean gyro, the initial
-// orientation comes from their mean accelerometer and magnetometer (or is given, as the paper
-// takes it from motion capture), and the filters start after it. During the alignment the record
-// holds the pose of the running means, flagged kUnitAligning. The UWB EKF (for uwb, imu_uwb and
-// imu_uwb_corrected, the methods that use its fixes) runs from tick 0.
+// Start: the calibration pose. The node waits until every unit has been at rest for
+// `align_ticks` samples (2 s; the arm hanging still, the segment frames then equal to the
+// navigation frame; kernels/calibration_pose.hpp detects the rest, and a unit that moves is
+// flagged kUnitWaitingStill and restarts its wait). Over that rest the gyro bias (eq. 28's b) is
+// the mean gyro, the initial orientation comes from the mean accelerometer and magnetometer (or is
+// given, as the paper takes it from motion capture), and so does each unit's mounting q_seg_unit
+// (its orientation in the hanging pose; `mount_calibration` false: identity, the paper's sensor =
+// segment frame); every method then takes the segments' orientations through the mountings.
+// During the alignment the record holds the pose of the running means, flagged kUnitAligning. The
+// UWB EKF (for uwb and the imu_uwb methods, which use its fixes) runs from tick 0.
 //
 // Methods (ArmNodeParams::method; the paper's names):
 //   imu_euler, imu_rk4     ArmImuOnly (Madgwick eq. 7/20 or 8/21 per segment, positions through the
@@ -30,9 +34,10 @@
 //                          place)
 //   uwb                    the paper's UWB EKF (eq. 22-26) per tag, its position held between
 //                          rounds, reported as the unit's position
-//   imu_uwb                the paper's IMU/UWB KF per segment (eq. 27-37) as written, fed the EKF's
-//                          tag positions
-//   imu_uwb_corrected      the same with the fixes of imu_uwb.hpp
+//   imu_uwb                the paper's IMU/UWB KF per segment (eq. 27-37), eq. 29-30 rotating about
+//                          the shoulder and the elbow, fed the EKF's tag positions
+//   imu_uwb_literal        the same as written (eq. 29 about the anchor-frame origin)
+//   imu_uwb_corrected      the same with every fix of imu_uwb.hpp
 //   best                   ArmFusion (issue 8): one tightly coupled filter over the arm, fed the
 //                          raw DS-TWR ranges
 // The same loop runs on host-sim (ArmBench device models, or a replayed trace), Linux and the MCU:
@@ -55,6 +60,7 @@
 #include "bracelet/kernels/arm_fusion.hpp"
 #include "bracelet/kernels/arm_imu_only.hpp"
 #include "bracelet/kernels/arm_model.hpp"
+#include "bracelet/kernels/calibration_pose.hpp"
 #include "bracelet/kernels/imu_uwb.hpp"
 #include "bracelet/kernels/orient_filter.hpp"
 #include "bracelet/kernels/uwb_ekf.hpp"
@@ -68,9 +74,10 @@ enum class ArmMethod : std::uint8_t {
   kImuUwb = 3,
   kImuUwbCorrected = 4,
   kBest = 5,
+  kImuUwbLiteral = 6,
 };
-inline constexpr int kArmMethodCount = 6;
-/// "imu_euler", "imu_rk4", "uwb", "imu_uwb", "imu_uwb_corrected", "best".
+inline constexpr int kArmMethodCount = 7;
+/// "imu_euler", "imu_rk4", "uwb", "imu_uwb", "imu_uwb_corrected", "best", "imu_uwb_literal".
 const char* to_string(ArmMethod m);
 /// False for an unknown name (m untouched).
 bool parse_arm_method(const char* name, ArmMethod& m);
@@ -98,8 +105,19 @@ struct ArmNodeParams {
       kernels::Vec3<T>::Zero()};
   /// Sample period of the IMUs [s] (100 Hz).
   T sample_period_s = T(0.01);
-  /// Alignment at start [ticks with a usable sample of every unit]. 200 = 2 s.
+  /// The calibration pose's length [samples of rest of every unit]. 200 = 2 s (at least one rest
+  /// block, RestParams::block_samples).
   std::uint16_t align_ticks = 200;
+  /// Rest detection of the calibration pose (kernels/calibration_pose.hpp).
+  kernels::RestParams<T> rest{};
+  /// Each unit's mounting from the calibration pose (true) or identity, the paper's sensor =
+  /// segment frame (false).
+  bool mount_calibration = true;
+  /// The elbow's axes as a prior for best (unit frames; arm.json elbow_axis_ua /
+  /// pronation_axis_fa), when elbow_axes_given.
+  bool elbow_axes_given = false;
+  kernels::Vec3<T> elbow_axis_ua = kernels::Vec3<T>(T(1), T(0), T(0));
+  kernels::Vec3<T> pronation_axis_fa = kernels::Vec3<T>(T(0), T(0), T(1));
   /// Initial orientations given (e.g. from motion capture) instead of the alignment's; the
   /// alignment still estimates the gyro bias.
   bool initial_pose_given = false;
@@ -159,6 +177,8 @@ struct ArmNodeCounters {
   std::uint32_t samples_lost = 0;   ///< samples overwritten before they were read (ticks skip them)
   std::uint32_t link_faults = 0;    ///< records the link refused
   std::uint32_t filter_faults = 0;  ///< filter steps that were skipped or kept their state
+  /// Ticks before the start in which some unit was not at rest (the wait for the calibration pose).
+  std::uint32_t ticks_waiting_still = 0;
 };
 
 enum class ArmTick : std::uint8_t {
@@ -187,14 +207,12 @@ class ArmNode {
   const ArmNodeParams<T>& params() const { return params_; }
   int units() const { return n_units_; }
   bool aligned() const { return aligned_; }
+  /// The mountings in use (q_seg_unit of upper arm and forearm; identity before the start).
+  const Quat& mount(int u) const { return mount_[u]; }
   /// The last finished round of unit u (valid after its kUnitUwbRound flag).
   const dw1000::RangingRound& last_round(int u) const { return round_[u]; }
 
  private:
-  struct Sum {
-    V3 gyr = V3::Zero(), acc = V3::Zero(), mag = V3::Zero();
-    int n = 0, n_mag = 0;
-  };
   void service_radio(int u, std::uint32_t tick_in_period, std::uint64_t t_tick_us,
                      std::uint16_t& unit_flags);
   void finish_round(int u, std::uint16_t& unit_flags);
@@ -203,6 +221,8 @@ class ArmNode {
   void filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2]);
   void fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[2]);
   V3 tag_from_orientation(int u, const Quat& q) const;
+  /// The arm model with the mountings the node holds (q_align_ while aligning, if calibrating).
+  kernels::ArmParams<T> arm_mounted() const;
 
   UnitHardware hw_[2];
   int n_units_;
@@ -214,9 +234,10 @@ class ArmNode {
   ImuUnit* imu_[2];
   kernels::ImuSample<T> sample_[2];
   bool mag_valid_[2] = {false, false};
-  Sum sum_[2];
+  kernels::RestDetector<T> rest_[2];
   bool aligned_ = false;
   Quat q_align_[2];
+  Quat mount_[2];
   V3 bias_[2] = {V3::Zero(), V3::Zero()};
 
   kernels::UwbPaperEkf<T> ekf_[2];

@@ -46,13 +46,21 @@ k::ImuUwbParams<T> imu_uwb_params(const ArmNodeParams<T>& p, const k::Vec3<T>& b
   q.madgwick = madgwick_for(p);
   q.gyr_bias_ua_rad_s = b_ua;
   q.gyr_bias_fa_rad_s = b_fa;
-  q.fixes = p.method == ArmMethod::kImuUwb ? k::ImuUwbFixes::paper() : k::ImuUwbFixes::corrected();
+  q.fixes = p.method == ArmMethod::kImuUwb          ? k::ImuUwbFixes::as_run()
+            : p.method == ArmMethod::kImuUwbLiteral ? k::ImuUwbFixes::paper()
+                                                    : k::ImuUwbFixes::corrected();
   return q;
 }
 
-/// The methods that take the UWB EKF's fixes (uwb, imu_uwb, imu_uwb_corrected).
+/// The paper's IMU/UWB filter in one of its three readings.
+inline bool is_imu_uwb(ArmMethod m) {
+  return m == ArmMethod::kImuUwb || m == ArmMethod::kImuUwbLiteral ||
+         m == ArmMethod::kImuUwbCorrected;
+}
+
+/// The methods that take the UWB EKF's fixes (uwb and the imu_uwb methods).
 inline bool uses_uwb_ekf(ArmMethod m) {
-  return m == ArmMethod::kUwb || m == ArmMethod::kImuUwb || m == ArmMethod::kImuUwbCorrected;
+  return m == ArmMethod::kUwb || is_imu_uwb(m);
 }
 
 template <typename T>
@@ -116,6 +124,7 @@ ArmNode<T>::ArmNode(const UnitHardware* units, int n_units, hal::Gpio& gpio, hal
       imu0_(*hw_[0].imu, gpio, clock, arm_node_detail::unit_params(params, hw_[0])),
       imu1_(*hw_[1].imu, gpio, clock, arm_node_detail::unit_params(params, hw_[1], true)),
       imu_{&imu0_, &imu1_},
+      rest_{kernels::RestDetector<T>(params.rest), kernels::RestDetector<T>(params.rest)},
       ekf_{kernels::UwbPaperEkf<T>(params.uwb), kernels::UwbPaperEkf<T>(params.uwb)},
       imu_only_(params.arm,
                 arm_node_detail::imu_only_params(params, V3(V3::Zero()), V3(V3::Zero()))),
@@ -130,6 +139,7 @@ ArmNode<T>::ArmNode(const UnitHardware* units, int n_units, hal::Gpio& gpio, hal
   for (auto& e : ekf_) e.set_anchors(anchors, kNodeAnchors);
   best_.set_anchors(anchors, kNodeAnchors);
   q_align_[0] = q_align_[1] = kernels::quat_identity<T>();
+  mount_[0] = mount_[1] = kernels::quat_identity<T>();
 }
 
 template <typename T>
@@ -140,7 +150,8 @@ bool ArmNode<T>::init(int& failed_unit, bool& failed_radio) {
   aligned_ = false;
   ekf_started_ = false;
   for (int u = 0; u < 2; ++u) {
-    sum_[u] = Sum{};
+    rest_[u].reset();
+    mount_[u] = kernels::quat_identity<T>();
     round_running_[u] = false;
     ekf_has_fix_[u] = false;
   }
@@ -162,6 +173,17 @@ template <typename T>
 typename ArmNode<T>::V3 ArmNode<T>::tag_from_orientation(int u, const Quat& q) const {
   const kernels::UnitMount<T>& m = u == 0 ? params_.arm.upper_arm : params_.arm.forearm;
   return kernels::quat_rotate(q, m.tag_offset_m);
+}
+
+template <typename T>
+kernels::ArmParams<T> ArmNode<T>::arm_mounted() const {
+  kernels::ArmParams<T> a = params_.arm;
+  // While aligning the hanging pose defines the segments: the units' orientations are the
+  // mountings (when they are calibrated).
+  const bool calibrating = !aligned_ && params_.mount_calibration;
+  a.upper_arm.q_seg_unit = calibrating ? q_align_[0] : mount_[0];
+  a.forearm.q_seg_unit = calibrating ? q_align_[1] : mount_[1];
+  return a;
 }
 
 template <typename T>
@@ -245,23 +267,13 @@ void ArmNode<T>::service_radio(int u, std::uint32_t tick_in_period, std::uint64_
 template <typename T>
 void ArmNode<T>::align_step() {
   for (int u = 0; u < n_units_; ++u) {
-    Sum& s = sum_[u];
-    s.gyr += sample_[u].gyr_rad_s;
-    s.acc += sample_[u].acc_m_s2;
-    if (mag_valid_[u]) {
-      s.mag += sample_[u].mag_uT;
-      ++s.n_mag;
-    }
-    ++s.n;
+    kernels::RestDetector<T>& r = rest_[u];
+    r.add(sample_[u].gyr_rad_s, sample_[u].acc_m_s2, sample_[u].mag_uT, mag_valid_[u]);
     if (params_.initial_pose_given) {
       q_align_[u] = u == 0 ? params_.q0_nav_ua : params_.q0_nav_fa;
-    } else {
-      const T inv = T(1) / T(s.n);
-      const V3 mag = s.n_mag > 0 ? V3(s.mag / T(s.n_mag)) : V3::Zero();
+    } else if (r.window_samples() > 0) {
       Quat q = q_align_[u];
-      const bool ok = s.n_mag > 0 ? kernels::quat_from_acc_mag<T>(V3(s.acc * inv), mag, q)
-                                  : kernels::quat_from_acc<T>(V3(s.acc * inv), q);
-      if (ok) q_align_[u] = q;
+      if (kernels::mount_from_rest(r.means(), q)) q_align_[u] = q;
     }
   }
   if (n_units_ == 1) q_align_[1] = q_align_[0];
@@ -269,11 +281,15 @@ void ArmNode<T>::align_step() {
 
 template <typename T>
 void ArmNode<T>::start_filters() {
-  for (int u = 0; u < n_units_; ++u)
-    bias_[u] = sum_[u].n > 0 ? V3(sum_[u].gyr / T(sum_[u].n)) : V3::Zero();
+  for (int u = 0; u < n_units_; ++u) bias_[u] = rest_[u].means().gyr_rad_s;
   if (n_units_ == 1) bias_[1] = bias_[0];
   const Quat q_ua = q_align_[0], q_fa = q_align_[1];
-  const kernels::ArmPose<T> pose = kernels::arm_forward(params_.arm, q_ua, q_fa);
+  // The mountings: the units' orientations in the hanging pose (calibration_pose.hpp).
+  for (int u = 0; u < 2; ++u)
+    mount_[u] = params_.mount_calibration ? q_align_[u] : kernels::quat_identity<T>();
+  aligned_ = true;
+  const kernels::ArmParams<T> arm = arm_mounted();
+  const kernels::ArmPose<T> pose = kernels::arm_forward_units(arm, q_ua, q_fa);
   V3 p_ua = pose.unit_ua_m, p_fa = pose.unit_fa_m;
   if (params_.initial_position_given && kernels::all_finite(params_.p0_ua_nav_m) &&
       kernels::all_finite(params_.p0_fa_nav_m)) {
@@ -284,18 +300,39 @@ void ArmNode<T>::start_filters() {
     case ArmMethod::kImuEuler:
     case ArmMethod::kImuRk4:
       imu_only_ = kernels::ArmImuOnly<T>(
-          params_.arm, arm_node_detail::imu_only_params(params_, bias_[0], bias_[1]));
+          arm, arm_node_detail::imu_only_params(params_, bias_[0], bias_[1]));
       imu_only_.reset(q_ua, q_fa);
       break;
     case ArmMethod::kImuUwb:
+    case ArmMethod::kImuUwbLiteral:
     case ArmMethod::kImuUwbCorrected:
-      imu_uwb_ = kernels::ImuUwbArm<T>(
-          params_.arm, arm_node_detail::imu_uwb_params(params_, bias_[0], bias_[1]));
+      imu_uwb_ =
+          kernels::ImuUwbArm<T>(arm, arm_node_detail::imu_uwb_params(params_, bias_[0], bias_[1]));
       imu_uwb_.reset(p_ua, q_ua, p_fa, q_fa);
       break;
     case ArmMethod::kBest: {
-      const V3 mag_ref = sum_[0].n_mag > 0 ? V3(sum_[0].mag / T(sum_[0].n_mag)) : V3::Zero();
-      best_.reset(q_ua, q_fa, bias_[0], bias_[1], mag_ref);
+      kernels::ArmFusionStart<T> st;
+      st.q_nav_ua = q_ua;
+      st.q_nav_fa = q_fa;
+      st.b_ua_rad_s = bias_[0];
+      st.b_fa_rad_s = bias_[1];
+      st.mag_ref_uT = rest_[0].means().mag_samples > 0 ? rest_[0].means().mag_uT : V3(V3::Zero());
+      st.mount_ua = mount_[0];
+      st.mount_fa = mount_[1];
+      // Mountings from the accelerometer (not from a given pose): their tilt shares its bias.
+      st.from_accelerometer = params_.mount_calibration && !params_.initial_pose_given;
+      st.pose_given = params_.initial_pose_given;
+      st.acc_rest_ua_m_s2 = rest_[0].means().acc_m_s2;
+      st.acc_rest_fa_m_s2 = rest_[n_units_ > 1 ? 1 : 0].means().acc_m_s2;
+      st.mag_rest_ua_uT = rest_[0].means().mag_uT;
+      st.mag_rest_fa_uT = rest_[n_units_ > 1 ? 1 : 0].means().mag_uT;
+      st.mag_rest_valid =
+          rest_[0].means().mag_samples > 0 && rest_[n_units_ > 1 ? 1 : 0].means().mag_samples > 0;
+      if (params_.elbow_axes_given) {
+        st.elbow_axis_ua = &params_.elbow_axis_ua;
+        st.pronation_axis_fa = &params_.pronation_axis_fa;
+      }
+      best_.reset(st);
       best_.state().gyr_prev_ua_rad_s = sample_[0].gyr_rad_s;
       best_.state().gyr_prev_fa_rad_s = sample_[1].gyr_rad_s;
       best_.state().has_prev_gyr = true;
@@ -316,7 +353,6 @@ void ArmNode<T>::start_filters() {
     case ArmMethod::kUwb:
       break;
   }
-  aligned_ = true;
 }
 
 template <typename T>
@@ -329,6 +365,7 @@ void ArmNode<T>::filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2
       imu_only_.step(sample_[0], sample_[1]);
       break;
     case ArmMethod::kImuUwb:
+    case ArmMethod::kImuUwbLiteral:
     case ArmMethod::kImuUwbCorrected: {
       const std::uint16_t f = imu_uwb_.step(sample_[0], sample_[1], z_ua, z_fa);
       const std::uint16_t bad = kernels::kImuUwbUpdateSkipped | kernels::kImuUwbNonFinite;
@@ -351,6 +388,7 @@ void ArmNode<T>::filter_step(const bool fresh_fix[2], std::uint16_t unit_flags[2
         if (mag_valid_[u]) best_.update_magnetometer(seg[u], sample_[u].mag_uT);
       }
       best_.update_elbow();
+      if (best_.state().elbow_active) unit_flags[1] |= kUnitElbowActive;
       // The ranges of a round that ended this tick, each at its own time: the exchange started
       // after this tick's data-ready edge, so its age is negative (a few ms).
       for (int u = 0; u < n_units_; ++u) {
@@ -400,7 +438,7 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
   if (!aligned_ && params_.method != ArmMethod::kUwb) {
     // Still aligning: the pose of the running means.
     const kernels::ArmPose<T> align_pose =
-        kernels::arm_forward(params_.arm, q_align_[0], q_align_[1]);
+        kernels::arm_forward_units(arm_mounted(), q_align_[0], q_align_[1]);
     p[0] = align_pose.unit_ua_m;
     p[1] = align_pose.unit_fa_m;
   }
@@ -422,6 +460,7 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         break;
       }
       case ArmMethod::kImuUwb:
+      case ArmMethod::kImuUwbLiteral:
       case ArmMethod::kImuUwbCorrected: {
         const kernels::ImuUwbSegment<T>* s[2] = {&imu_uwb_.upper_arm(), &imu_uwb_.forearm()};
         for (int u = 0; u < 2; ++u) {
@@ -447,7 +486,7 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         const bool mount_on = best_.params().estimate_mount;
         const kernels::Mat3<T> c_ua = kernels::quat_to_rotmat(q[0]),
                                c_fa = kernels::quat_to_rotmat(q[1]);
-        const kernels::FusionLevers<T> lev = kernels::fusion_unit_levers(params_.arm, xb, mount_on);
+        const kernels::FusionLevers<T> lev = kernels::fusion_unit_levers(params_.arm, xb);
         const V3& o_ua = lev.ua_m;
         const V3& o_el = lev.elbow_m;
         const V3& o_fa = lev.fa_m;
@@ -459,7 +498,9 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         // girdle's zero columns are carried along). The rigid case keeps its 3 x 12 J: a 3 x 18
         // for every case cost the Cortex-M4F 3 400 instructions a tick.
         Eigen::Matrix<T, 1, 3> de_dth = Eigen::Matrix<T, 1, 3>::Zero();
-        const T e = girdle_on ? kernels::fusion_humeral_elevation(q[0], de_dth) : T(0);
+        const T e = girdle_on ? kernels::fusion_humeral_elevation(
+                                    q[0], V3(o_el / params_.arm.upper_arm_length_m), de_dth)
+                              : T(0);
         const kernels::Mat3<T> girdle = xb.girdle_m_per_rad * de_dth;
         Eigen::Matrix<T, 3, 12> j[2];
         j[0].setZero();
@@ -513,6 +554,7 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
     r.flags = unit_flags[u];
     if (!has_cov) r.flags |= kUnitNoCovariance;
     if (!aligned_) r.flags |= kUnitAligning;
+    if (!aligned_ && rest_[u].window_samples() == 0) r.flags |= kUnitWaitingStill;
   }
 }
 
@@ -574,7 +616,18 @@ ArmTick ArmNode<T>::tick() {
     // The UWB EKFs start at the tags' positions in the first sample's pose (the paper starts its
     // filters from the motion-capture pose; so does initial_pose_given).
     align_step();
-    const kernels::ArmPose<T> pose = kernels::arm_forward(params_.arm, q_align_[0], q_align_[1]);
+    if (!params_.initial_pose_given) {  // the first sample's orientation, rest or not
+      for (int u = 0; u < n_units_; ++u) {
+        Quat q = q_align_[u];
+        const bool ok =
+            mag_valid_[u] ? kernels::quat_from_acc_mag<T>(sample_[u].acc_m_s2, sample_[u].mag_uT, q)
+                          : kernels::quat_from_acc<T>(sample_[u].acc_m_s2, q);
+        if (ok && rest_[u].window_samples() == 0) q_align_[u] = q;
+      }
+      if (n_units_ == 1) q_align_[1] = q_align_[0];
+    }
+    const kernels::ArmPose<T> pose =
+        kernels::arm_forward_units(arm_mounted(), q_align_[0], q_align_[1]);
     V3 tag[2] = {pose.tag_ua_m, pose.tag_fa_m};
     if (params_.initial_position_given) {
       tag[0] = params_.p0_ua_nav_m + tag_from_orientation(0, q_align_[0]);
@@ -597,9 +650,14 @@ ArmTick ArmNode<T>::tick() {
   for (int u = 0; u < 2; ++u) fresh[u] = (uf[u] & kUnitUwbFix) != 0;
   if (aligned_) {
     filter_step(fresh, uf);
-  } else if (sum_[0].n >= params_.align_ticks &&
-             (n_units_ == 1 || sum_[1].n >= params_.align_ticks)) {
-    start_filters();
+  } else {
+    bool rest = true, waiting = false;
+    for (int u = 0; u < n_units_; ++u) {
+      rest = rest && rest_[u].window_samples() >= params_.align_ticks;
+      waiting = waiting || rest_[u].window_samples() == 0;
+    }
+    if (waiting) ++counters_.ticks_waiting_still;
+    if (rest) start_filters();
   }
 
   fill_record(t_tick, uf);

@@ -40,6 +40,10 @@ enum UnitFlag : std::uint16_t {
   kUnitFilterFault = 1u << 7,   ///< the filter skipped an update or kept its state (non-finite)
   kUnitNoCovariance = 1u << 8,  ///< the method has no position covariance: p_var_m2 is 0
   kUnitMagInvalid = 1u << 9,    ///< magnetometer sample invalid (overflow, missing)
+  /// Before the start: the unit is not at rest; the node waits for the calibration pose (the arm
+  /// hanging still) before it starts the filters.
+  kUnitWaitingStill = 1u << 10,
+  kUnitElbowActive = 1u << 11,  ///< best: the elbow constraint was applied (its latest window)
 };
 
 /// Node status bits.

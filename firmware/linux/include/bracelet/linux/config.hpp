@@ -31,8 +31,12 @@
 //   [node]
 //   loop = arm                  imu (the IMU-only loop, keys above) | arm        default imu
 //   units = 2                   1 (upper arm only) | 2 (upper arm, forearm)        default 2
-//   method = imu_uwb_corrected  imu_euler | imu_rk4 | uwb | imu_uwb | imu_uwb_corrected | best
-//                               (best needs units = 2)               default imu_uwb_corrected
+//   method = imu_uwb_corrected  imu_euler | imu_rk4 | uwb | imu_uwb | imu_uwb_literal |
+//                               imu_uwb_corrected | best (best needs units = 2)
+//                                                                    default imu_uwb_corrected
+//   mount_calibration = true    true: each unit's mounting from the calibration pose (the node
+//                               waits until the arm hangs still for 2 s); false: sensor frame =
+//                               segment frame, the paper's assumption           default true
 //   orient_filter = madgwick    the orientation filter per unit of the imu loop and of the arm
 //                               loop's imu_euler / imu_rk4: madgwick (the paper's) | best (the
 //                               project's OrientEskf, kernels/orient_filter.hpp)  default madgwick
@@ -57,6 +61,9 @@
 //   forearm.offset_m = 0.03 0 -0.22    the unit from the elbow [m]
 //   forearm.tag_offset_m = 0 -0.03 0   the tag from the unit [m]
 //   (offsets: each coordinate within +-1 m)
+//   elbow_axis_ua = 1 0 0       optional, with pronation_axis_fa: the elbow's flexion axis in the
+//   pronation_axis_fa = 0 0 1   upper-arm unit's frame and the pronation axis in the forearm
+//                               unit's (best's priors; estimated from the motion without them)
 //   [best] with method = best: the filter's parameters by name, NAME = NUMBER (SI units; the
 //                               names of app/best_settings.hpp, listed in host-sim/fusion/
 //                               README.md), e.g. girdle = 1 (the optional shoulder-girdle
@@ -112,6 +119,10 @@ struct NodeConfig {
   double ua_tag_offset_m[3] = {0.0, -0.03, 0.0};
   double fa_offset_m[3] = {0.03, 0.0, -0.22};
   double fa_tag_offset_m[3] = {0.0, -0.03, 0.0};
+  bool mount_calibration = true;
+  bool has_elbow_axes[2] = {false, false};  ///< elbow_axis_ua, pronation_axis_fa given
+  double elbow_axis_ua[3] = {1.0, 0.0, 0.0};
+  double pronation_axis_fa[3] = {0.0, 0.0, 1.0};
   OutputFormat output_format = OutputFormat::kCsv;
 
   ImuBus imu_bus = ImuBus::kSpi;
