@@ -24,13 +24,14 @@ JOBS=${3:-2}
 OUT=$B-targets-out
 MCU_TICKS=${MCU_TICKS:-500}
 M3_SCALAR=${M3_SCALAR:-fixed}
-METHODS=(imu_euler imu_rk4 uwb imu_uwb imu_uwb_corrected best)
+METHODS=(imu_euler imu_rk4 uwb imu_uwb imu_uwb_literal imu_uwb_corrected best)
 # The Cortex-M3 image runs every method; M3_REPORT_ONLY are run and their difference printed, not
-# checked: imu_uwb, the paper's IMU/UWB KF as written, starts from a rank-1 covariance (imu_uwb.hpp
-# FIX full-rank-p0) that Q11.20 rounding pushes off its double trajectory (13 cm on motion 1 after
-# 3 s; its own error against the reference is 55-90 cm either way).
-M3_METHODS=(imu_euler imu_rk4 uwb imu_uwb imu_uwb_corrected best)
-M3_REPORT_ONLY=" imu_uwb "
+# checked: imu_uwb_literal and imu_uwb, the paper's IMU/UWB KF as written and as run, start from
+# its rank-1 covariance (imu_uwb.hpp FIX full-rank-p0) that Q11.20 rounding pushes off the double
+# trajectory (the literal one 13 cm on motion 1 after 3 s; its own error against the reference is
+# 55-90 cm either way).
+M3_METHODS=(imu_euler imu_rk4 uwb imu_uwb imu_uwb_literal imu_uwb_corrected best)
+M3_REPORT_ONLY=" imu_uwb imu_uwb_literal "
 # IMU-only loop, same code and IEEE arithmetic; the libm of the initial orientation (atan2, sin,
 # cos) differs between glibc x86_64, glibc aarch64 and newlib by an ulp or so [deg].
 TOL_SAME_ARITH=1e-3

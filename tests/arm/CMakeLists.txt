@@ -1,5 +1,5 @@
 bracelet_add_test(test_arm
-  SOURCES test_arm_model.cpp test_imu_uwb.cpp test_imu_uwb_fixes.cpp
+  SOURCES test_arm_model.cpp test_imu_uwb.cpp test_imu_uwb_fixes.cpp test_imu_uwb_reference.cpp
   LIBS bracelet_kernels)
 
 # No heap, no exceptions: the arm kernels instantiated for every scalar under EIGEN_NO_MALLOC.

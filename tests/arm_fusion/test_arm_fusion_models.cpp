@@ -590,6 +590,37 @@ TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
   }
 }
 
+// The consider (Schmidt) update: the Joseph form with the gain zeroed beyond the leading m
+// states, (I - k h) P (I - k h)^T + k r k^T evaluated densely, against consider_update's O(m N)
+// evaluation; the considered states' dx and their block of P unchanged.
+TEST(ArmFusionModels, ConsiderUpdateIsTheJosephFormOfTheMaskedGain) {
+  std::mt19937 rng(23);
+  constexpr int N = k::kArmFusionN;
+  using Vec = Eigen::Matrix<double, N, 1>;
+  for (const int m : {6, 12, 30}) {
+    for (int t = 0; t < 5; ++t) {
+      UpdateCase c = random_update_case(rng);
+      c.P = (c.P + c.P.transpose()).eval() * 0.5;  // exactly symmetric, as the filter keeps P
+      const Vec ph = c.P * c.h.transpose();
+      const double s = c.h.dot(ph.transpose()) + c.r;
+      Vec kg = ph / s;
+      kg.tail(N - m).setZero();
+      const k::FusionMat<double> a = k::FusionMat<double>::Identity() - kg * c.h;
+      const k::FusionMat<double> P_ref = a * c.P * a.transpose() + kg * c.r * kg.transpose();
+      const Vec x_ref = kg * c.y;
+      Vec x = Vec::Zero();
+      k::FusionMat<double> P = c.P;
+      ASSERT_EQ((k::consider_update<double, N>(x, P, ph, s, c.y, m)), k::UwbUpdateStatus::kApplied);
+      EXPECT_LT((x - x_ref).norm(), 1e-12);
+      EXPECT_LT((P - P_ref).norm(), 1e-12 * c.P.norm());
+      EXPECT_EQ((P - P.transpose()).norm(), 0.0);
+      EXPECT_EQ(x.tail(N - m).norm(), 0.0);
+      EXPECT_EQ((P.bottomRightCorner(N - m, N - m) - c.P.bottomRightCorner(N - m, N - m)).norm(),
+                0.0);
+    }
+  }
+}
+
 TEST(ArmFusionModels, TheSparseUpdateOnTheLeadingBlockEqualsTheFullOne) {
   // Held trailing states (zero rows and columns, as the filter's girdle and mounting blocks when
   // held):

@@ -32,6 +32,9 @@ struct RestParams {
   /// accelerometer [m/s^2] (default 0.3); a slow drift of the arm breaks the window.
   T gyr_drift_max_rad_s = T(0.035);
   T acc_drift_max_m_s2 = T(0.3);
+  /// Largest per-axis block mean of the gyro [rad/s]: a steady turn has no spread. Default 0.15
+  /// (8.6 deg/s, above the MPU-9250's +-5 deg/s zero-rate offset).
+  T gyr_mean_max_rad_s = T(0.15);
   /// | |mean specific force| - gravity | beyond this is not rest [m/s^2]. Default 1.5: the
   /// MPU-9250's +-3 % scale and +-60/80 mg offsets stay inside.
   T acc_norm_tol_m_s2 = T(1.5);
@@ -111,7 +114,7 @@ class RestDetector {
     int n = 0, n_mag = 0;
   };
 
-  /// Small spread within the block and a specific force of about g.
+  /// Small spread and rate within the block and a specific force of about g.
   bool quiet(const Block& b) const {
     using std::abs;
     const T inv = T(1) / T(b.n);
@@ -120,6 +123,7 @@ class RestDetector {
       const T vg = b.gyr2(i) * inv - mg(i) * mg(i);
       const T va = b.acc2(i) * inv - ma(i) * ma(i);
       if (vg > p_.gyr_std_max_rad_s * p_.gyr_std_max_rad_s) return false;
+      if (abs(mg(i)) > p_.gyr_mean_max_rad_s) return false;
       if (va > p_.acc_std_max_m_s2 * p_.acc_std_max_m_s2) return false;
     }
     return abs(norm(ma) - p_.gravity_m_s2) <= p_.acc_norm_tol_m_s2;

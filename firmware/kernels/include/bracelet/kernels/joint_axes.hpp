@@ -63,8 +63,8 @@ struct ElbowAxesParams {
   /// Prior of j2: along the forearm's long axis within this [rad]. Default 0.35 (20 deg: the
   /// carrying angle, and the unit's own tilt on the forearm).
   T pronation_sigma_rad = T(0.35);
-  /// Prior of given axes [rad]. Default 0.09 (5 deg).
-  T given_sigma_rad = T(0.09);
+  /// Prior of given axes [rad]. Default 0.17 (10 deg: an axis measured on a person by eye).
+  T given_sigma_rad = T(0.17);
   /// Weak prior on every direction so that the covariance stays finite [rad]. Default 3.
   T weak_sigma_rad = T(3);
   /// The constraint needs j1 known to this [rad] (the larger half-axis of its tangent
