@@ -322,6 +322,10 @@ int cmd_eval_fusion(int argc, char** argv) {
   bool first_json = true;
   int wins = 0;
   std::vector<Row> sums;
+  // The elbow's axis errors after 10, 30 and 60 s of motion [deg], summed over the trials with a
+  // truth: flexion, pronation; and the share of suspended windows.
+  double axes_sum[3][2] = {}, suspended_sum = 0;
+  int axes_n = 0;
   fusion::AttitudeConsistency att_sum, rk4_att_sum;
   std::size_t att_trials = 0;
   for (Trial& t : trials) {
@@ -400,15 +404,22 @@ int cmd_eval_fusion(int argc, char** argv) {
     Eigen::Vector3d tj1, tj2;
     if (truth_axes(t.rec, tj1, tj2) && !fr.axes.empty()) {
       std::printf("  elbow axes error [deg] (flexion / pronation) after");
+      int k = 0;
       for (double after : {10.0, 30.0, 60.0}) {
         const double t_at = t.rec.imu_ua.front().t_s + fr.start.window_s + after;
         const auto* best_s = &fr.axes.front();
         for (const auto& a : fr.axes)
           if (std::abs(a.t_s - t_at) < std::abs(best_s->t_s - t_at)) best_s = &a;
-        std::printf(" %g s: %.1f / %.1f (sigma %.1f / %.1f)", after,
-                    axis_error_deg(best_s->j1, tj1), axis_error_deg(best_s->j2, tj2),
+        const double e1 = axis_error_deg(best_s->j1, tj1), e2 = axis_error_deg(best_s->j2, tj2);
+        std::printf(" %g s: %.1f / %.1f (sigma %.1f / %.1f)", after, e1, e2,
                     best_s->j1_sigma_rad * 180.0 / M_PI, best_s->j2_sigma_rad * 180.0 / M_PI);
+        axes_sum[k][0] += e1;
+        axes_sum[k][1] += e2;
+        ++k;
       }
+      ++axes_n;
+      const double windows = c.elbow_applied + c.elbow_suspended + c.elbow_gated;
+      suspended_sum += windows > 0 ? c.elbow_suspended / windows : 0.0;
       std::printf("\n");
     }
     print_attitude("imu_rk4", rk4_att);
@@ -456,6 +467,14 @@ int cmd_eval_fusion(int argc, char** argv) {
     std::printf("mean over %zu trials (best below both on every axis in %d of them):\n",
                 trials.size(), wins);
     print_rows(sums);
+    if (axes_n > 0) {
+      std::printf(
+          "  elbow axes error [deg] (flexion / pronation), mean of %d trials: after 10 s %.1f / "
+          "%.1f, 30 s %.1f / %.1f, 60 s %.1f / %.1f; windows suspended %.0f %%\n",
+          axes_n, axes_sum[0][0] / axes_n, axes_sum[0][1] / axes_n, axes_sum[1][0] / axes_n,
+          axes_sum[1][1] / axes_n, axes_sum[2][0] / axes_n, axes_sum[2][1] / axes_n,
+          100.0 * suspended_sum / axes_n);
+    }
     if (att_trials == trials.size()) {
       scale_attitude(att_sum, 1.0 / static_cast<double>(att_trials));
       scale_attitude(rk4_att_sum, 1.0 / static_cast<double>(att_trials));

@@ -5,7 +5,9 @@
 # 1. orientation on BROAD, 2. UWB on rcv_uwb (both kernel-level, on the real data in SHARED), 3. the
 # paper's experiment: the bundled node traces of motions 1-3 (host-sim/data) replayed through the
 # full node loop (firmware/app ArmNode) with every method -> BUILD/run/summary.json, CSVs and SVG
-# plots, 4. the tightly coupled `best` on held-out simulated seeds (kernel-level).
+# plots, 4. the tightly coupled `best` on held-out simulated seeds (kernel-level), 5. the same on
+# paper-real, 6. the arm as worn (profile worn: units turned any way, any facing, a carrying angle)
+# bundled and replayed through the node loop, with the reference's start and the node's own.
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared/data}
@@ -51,6 +53,17 @@ echo "== 5. The same on paper-real (mounting error, soft tissue, shoulder girdle
 "$hs" eval-fusion --simulate --profile paper-real --seeds 11,12,13 --set girdle=1 --set mount=1 \
   --set acc_sigma=0.4 --set elbow_sigma=0.05 --json "$out/eval-fusion-paper-real.json" 2>/dev/null |
   sed -n '/^mean over/,$p'
+
+echo
+echo "== 6. As worn: units turned any way on the arm, the subject facing any way, a 10-15 deg carrying"
+echo "   angle, pronation (profile worn, held-out seed 21), through the node loop; every method"
+echo "   through the calibration pose (the mountings from the still start) [cm] =="
+"$hs" bundle-motions --profile worn --seed 21 --out "$out/worn-bundle" >/dev/null
+"$hs" run-bundle "$out/worn-bundle" --out "$out/worn" --methods imu_rk4,uwb,imu_uwb,best \
+  --init-from-reference --no-plots 2>/dev/null | sed -n '/^Table 3/,$p' | grep -v '^summary'
+echo "-- the same from the node's own start (the still start's accelerometer and magnetometer) --"
+"$hs" run-bundle "$out/worn-bundle" --out "$out/worn-own-start" --methods imu_rk4,uwb,imu_uwb,best \
+  --no-plots 2>/dev/null | sed -n '/^Table 3/,$p' | grep -v '^summary'
 
 echo
 echo "results: $out/"
