@@ -38,6 +38,7 @@ struct RunOut {
   std::vector<V3> p_fa_s;              ///< smoothed forearm unit positions
   std::vector<double> heading_err_fa;  ///< |heading error| of the forearm [rad]
   k::ArmFusionCounters counters;
+  double range_sigma_m = 0;         ///< the ranges' noise the filter ended with [m]
   double P_att_min = 0;             ///< smallest attitude variance at the end
   double axis_err_deg[2] = {0, 0};  ///< the elbow's axes at the end against x / z [deg]
 };
@@ -113,6 +114,7 @@ RunOut run(const SynthArm& s, const SynthData& d, const k::ArmFusionParams<T>& p
     out.heading_err_fa.push_back(std::abs(2 * std::atan2(e(3), e(0))));
   }
   out.counters = f.state().counters;
+  out.range_sigma_m = std::sqrt(static_cast<double>(f.state().range_var_m2));
   out.P_att_min = static_cast<double>(f.state().P.diagonal().template head<6>().minCoeff());
   const V3 a1 = back3<T>(f.state().elbow_axes.flexion_axis_ua()),
            a2 = back3<T>(f.state().elbow_axes.pronation_axis_fa());
@@ -191,10 +193,11 @@ TEST_F(ArmFusionFilter, LearnsTheElbowAxesFromTheMotion) {
 
 // An elbow that bends where the two-axis model says it cannot (a third degree of freedom, 0.25
 // rad of varus/valgus): the fit's residual and the windows' own rate test show it and the
-// constraint is suspended, so it does not bend the estimate. Measured: with the axes learnt, 5 of
-// the 200 windows applied (before the fit had seen enough of the motion), none with the axes
-// given (the motion never confirms them); the error from 10 s on within 0.1 mm of the run without
-// the constraint.
+// constraint is suspended, so it does not bend the estimate. Measured: 5 of the 200 windows
+// applied with the axes learnt, 4 with them given (at 6-7 s, before the fit has seen enough of the
+// motion); the error from 10 s on within 0.1 mm of the run without the constraint. Given axes
+// confirmed by the data to 0.5 rad instead of 0.3 (flexion_confirm_rad) applied windows at 2.7 s
+// too, which cost 3 mm to the end of the run.
 TEST_F(ArmFusionFilter, ConstraintSuspendedWhenTheDataContradictIt) {
   SynthArm bent = s;
   bent.valgus_rad = 0.25;
@@ -209,6 +212,27 @@ TEST_F(ArmFusionFilter, ConstraintSuspendedWhenTheDataContradictIt) {
     EXPECT_GT(c.elbow_suspended + c.elbow_gated, 180u) << given;
     EXPECT_LT(rms_err(bent, d, o.p_fa, 1, 10.0), rms_err(bent, d, off.p_fa, 1, 10.0) + 5e-4)
         << given;
+  }
+}
+
+// The range noise learnt from the ranges (adaptive R, off by default): started at the default 6 cm,
+// it ends near the data's own noise for a noisier and a cleaner system; on the noisier one the
+// forearm tracks better than with the fixed 6 cm.
+TEST_F(ArmFusionFilter, RangeNoiseLearntFromTheRanges) {
+  for (double sigma : {0.10, 0.05}) {
+    const SynthData d = synth_data(s, 20.0, 3, 2e-3, 0.03, sigma, 0.0);
+    auto adaptive = params<double>();
+    adaptive.adapt_range_noise = true;
+    const RunOut o = run<double>(s, d, adaptive, 0.0, false);
+    EXPECT_NEAR(o.range_sigma_m, sigma, 0.25 * sigma) << sigma;
+    const RunOut f = run<double>(s, d, params<double>(), 0.0, false);
+    EXPECT_DOUBLE_EQ(f.range_sigma_m, 0.06);
+    if (sigma > 0.06) {
+      EXPECT_LT(rms_err(s, d, o.p_fa, 1, 5.0), rms_err(s, d, f.p_fa, 1, 5.0));
+    }
+    std::printf("range noise %.2f m: learnt %.3f m; forearm RMS %.4f m (fixed 0.06 m: %.4f m)\n",
+                sigma, o.range_sigma_m, rms_err(s, d, o.p_fa, 1, 5.0),
+                rms_err(s, d, f.p_fa, 1, 5.0));
   }
 }
 

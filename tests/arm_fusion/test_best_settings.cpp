@@ -55,7 +55,7 @@ TEST(BestSettings, EveryNameOfTheListSetsAParameter) {
     EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), v), app::BestSetStatus::kOk) << name;
     EXPECT_FALSE(z.same(defaults)) << name;
   }
-  EXPECT_EQ(numbers.size(), 44u);
+  EXPECT_EQ(numbers.size(), 48u);
   k::ArmFusionParams<float> f;
   ASSERT_EQ(app::set_best_param(f, "range_sigma", 0.08), app::BestSetStatus::kOk);
   EXPECT_EQ(f.range_sigma_m, 0.08f);
@@ -75,7 +75,7 @@ TEST(BestSettings, EverySwitchOfTheListTurnsItsStateOnAndOff) {
     EXPECT_EQ(app::set_best_param(*off.p, name.c_str(), 0), app::BestSetStatus::kOk) << name;
     EXPECT_FALSE(on.same(off)) << name;
   }
-  EXPECT_EQ(switches.size(), 10u);
+  EXPECT_EQ(switches.size(), 11u);
 }
 
 TEST(BestSettings, SwitchesTakeZeroOrOneAndBadInputChangesNothing) {

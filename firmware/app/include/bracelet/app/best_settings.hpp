@@ -21,13 +21,15 @@ enum class BestSetStatus {
 inline constexpr const char* kBestSettingNames =
     "gyr_noise, gyr_bias_rw, shoulder_rw, range_bias_rw, att0, att0_given, bias0, shoulder0, "
     "range_bias0, "
-    "range_sigma, range_gate, range_max, acc_sigma, acc_dev_scale, acc_reject, acc_gate, "
+    "range_sigma, range_memory, range_sigma_min, range_sigma_max, range_gate, range_max, "
+    "acc_sigma, acc_dev_scale, acc_reject, acc_gate, "
     "acc_huber, acc_bias0, acc_bias_rw, mag_sigma, mag_norm_tol, mag_dip_tol, mag_gate, "
     "mag_huber, mag_innov_tau, mag_innov_tol, mag_bias0, mag_bias_rw, elbow_sigma, gyr_scale0, "
     "gyr_scale_rw, girdle0, girdle_rw, mount0, mount_rw, elbow_gate, elbow_memory, elbow_known, "
-    "elbow_fit_max, elbow_axes_sigma, elbow_rate_floor, elbow_corr, cal_tilt0, aux_period (integer "
+    "elbow_confirm, elbow_fit_max, elbow_axes_sigma, elbow_rate_floor, elbow_corr, cal_tilt0, "
+    "aux_period (integer "
     "1-100); switches (0/1): range_bias, acc_bias, "
-    "mag_bias, gyr_scale, girdle, mount, acc_kin, mag, elbow, mount_follow";
+    "mag_bias, gyr_scale, girdle, mount, acc_kin, mag, elbow, mount_follow, range_adapt";
 
 /// Sets the parameter `name` (SI units, as the ArmFusionParams member it names) to `value`.
 /// Nothing changes unless kOk.
@@ -48,6 +50,9 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
                                         {"shoulder0", &P::shoulder0_sigma_m},
                                         {"range_bias0", &P::range_bias0_sigma_m},
                                         {"range_sigma", &P::range_sigma_m},
+                                        {"range_memory", &P::range_noise_memory},
+                                        {"range_sigma_min", &P::range_sigma_min_m},
+                                        {"range_sigma_max", &P::range_sigma_max_m},
                                         {"range_gate", &P::range_gate_chi2},
                                         {"range_max", &P::range_max_innovation_m},
                                         {"acc_sigma", &P::acc_sigma},
@@ -82,6 +87,7 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
   using A = kernels::ElbowAxesParams<T>;
   static constexpr AxesNumber kAxesNumbers[] = {{"elbow_memory", &A::memory_s},
                                                 {"elbow_known", &A::flexion_known_rad},
+                                                {"elbow_confirm", &A::flexion_confirm_rad},
                                                 {"elbow_fit_max", &A::fit_rms_max},
                                                 {"elbow_axes_sigma", &A::constraint_sigma},
                                                 {"elbow_rate_floor", &A::rate_floor_rad_s},
@@ -99,7 +105,8 @@ BestSetStatus set_best_param(kernels::ArmFusionParams<T>& p, const char* name, d
                                          {"acc_kin", &P::acc_compensate_kinematics},
                                          {"mag", &P::use_magnetometer},
                                          {"elbow", &P::use_elbow_constraint},
-                                         {"mount_follow", &P::mount_follows_acc_bias}};
+                                         {"mount_follow", &P::mount_follows_acc_bias},
+                                         {"range_adapt", &P::adapt_range_noise}};
   for (const Number& n : kNumbers) {
     if (std::strcmp(name, n.name) == 0) {
       p.*n.member = T(value);

@@ -239,7 +239,16 @@ struct ArmFusionParams {
   T mount_rw_rad_rt_s = T(1e-4);
   bool estimate_mount = false;
   // ---- UWB ranges
-  T range_sigma_m = T(0.06);           ///< range noise [m] (DW1000 5-10 cm)
+  T range_sigma_m = T(0.06);  ///< range noise [m] (DW1000 5-10 cm); the start of the adaptation
+  /// The range noise learnt from the ranges themselves (adaptive R, Sage-Husa): every accepted
+  /// range moves the variance towards y^2 - h P h^T with weight 1 / range_noise_memory, kept within
+  /// [range_sigma_min_m^2, range_sigma_max_m^2]; a system noisier or cleaner than the default
+  /// then gets the weight it deserves. Default false (range_sigma_m throughout): where the
+  /// default fits the radio it costs a little; for a radio of unknown noise turn it on.
+  bool adapt_range_noise = false;
+  T range_noise_memory = T(500);       ///< [ranges] (about 6 s of two tags at 10 Hz)
+  T range_sigma_min_m = T(0.03);       ///< [m]
+  T range_sigma_max_m = T(0.3);        ///< [m]
   T range_gate_chi2 = T(9);            ///< chi-square gate, 1 dof (3 sigma)
   T range_huber_k = T(2);              ///< Huber threshold [sigma]
   T range_max_innovation_m = T(0.25);  ///< innovations beyond this are rejected [m]
@@ -425,6 +434,7 @@ struct ArmFusionState {
   FusionMounting<T> mounting;  ///< how the mountings are held (reset())
   ElbowAxes<T> elbow_axes;     ///< the elbow's axes from the motion
   bool elbow_active = false;   ///< the last elbow window applied the constraint
+  T range_var_m2 = T(0);       ///< the ranges' noise variance in use [m^2] (reset: range_sigma_m^2)
   /// The window's data for the elbow's axes: the sum of the relative rate w_rel = M w_fa - w_ua
   /// (upper-arm unit frame) [rad/s], of |w_fa|^2 [rad^2/s^2], their count, and M at the window's
   /// middle.
@@ -910,6 +920,7 @@ class ArmFusion {
     state_.x.shoulder_nav_m = arm_.shoulder_nav_m;
     state_.x.mount_ua = quat_normalized(start.mount_ua);
     state_.x.mount_fa = quat_normalized(start.mount_fa);
+    state_.range_var_m2 = params_.range_sigma_m * params_.range_sigma_m;
     // A full first window: the samples before the first propagation join it too.
     state_.aux_left = params_.aux_period_ticks > 1 ? params_.aux_period_ticks : 0;
     for (int i = 0; i < Idx::kAnchors * Idx::kTags; ++i) {
@@ -1293,15 +1304,26 @@ class ArmFusion {
     UwbUpdateDiag<T> d;
     bool ok = false;
     if (anchor_index >= 0 && anchor_index < Idx::kAnchors && is_finite(range_m)) {
+      const T sigma =
+          params_.adapt_range_noise ? sqrt_of(state_.range_var_m2) : params_.range_sigma_m;
       const FusionScalarModel<T> m = fusion_range_model(
           arm_, state_.x, tag, anchor_index, anchors_[anchor_index], state_.gyr_prev_ua_rad_s,
-          state_.gyr_prev_fa_rad_s, age_s, params_.range_sigma_m, params_.min_distance_m,
-          params_.estimate_girdle, params_.estimate_mount, &state_.mounting);
+          state_.gyr_prev_fa_rad_s, age_s, sigma, params_.min_distance_m, params_.estimate_girdle,
+          params_.estimate_mount, &state_.mounting);
       if (m.valid) {
         ok = apply(m, range_m - m.predicted, params_.range_gate_chi2,
                    params_.range_max_innovation_m, params_.range_huber_k, &d);
         if (ok) {
           ++state_.counters.ranges_applied;
+          if (params_.adapt_range_noise) {
+            // y^2 - h P h^T estimates R (the prior's h P h^T = S - R of the gate).
+            const T hph = d.innovation_var_m2 - m.variance;
+            const T sample = d.innovation_m * d.innovation_m - hph;
+            T v = state_.range_var_m2 + (sample - state_.range_var_m2) / params_.range_noise_memory;
+            const T lo = params_.range_sigma_min_m * params_.range_sigma_min_m;
+            const T hi = params_.range_sigma_max_m * params_.range_sigma_max_m;
+            state_.range_var_m2 = v < lo ? lo : (v > hi ? hi : v);
+          }
         } else {
           ++state_.counters.ranges_rejected;
         }

@@ -72,9 +72,9 @@ struct ElbowAxesParams {
   /// rest).
   T flexion_known_rad = T(0.15);
   /// ... and seen by the data alone to this [rad] (the larger half-axis from the data and the weak
-  /// prior only). Default 0.5 (30 deg: a second or two of elbow motion): given axes wait for the
-  /// motion to have a say.
-  T flexion_confirm_rad = T(0.5);
+  /// prior only). Default 0.3 (17 deg: a few seconds of elbow motion): given axes wait for the
+  /// motion to have a say. (Learnt axes reach flexion_known_rad later than this.)
+  T flexion_confirm_rad = T(0.3);
   /// The two-axis model fits while the weighted RMS of the rate constraint over the data stays
   /// below this [rad] (relative to |w_fa|). Default 0.07 (twice constraint_sigma).
   T fit_rms_max = T(0.07);
