@@ -172,7 +172,7 @@ bool best_beats(const std::vector<Row>& rows) {
 
 int cmd_eval_fusion(int argc, char** argv) {
   const char* usage =
-      "usage: host-sim eval-fusion [DIR ...] [--simulate] [--profile paper|paper-real|ideal]\n"
+      "usage: host-sim eval-fusion [DIR ...] [--simulate] [--profile paper|paper-real|worn|worn-real|ideal]\n"
       "       [--motions 1,2,3] [--seeds 11,12,13] [--nlos P] [--nlos-max M] [--mag-disturbance "
       "UT]\n"
       "       [--smooth] [--init-from-reference] [--set NAME=VALUE ...] [--sim-set NAME=VALUE "

@@ -69,10 +69,16 @@
 //     heading innovation low-passed over mag_innov_tau_s, rejected beyond mag_innov_tol_rad. A
 //     disturbance at right angles to the field changes norm and dip only to second order, but the
 //     heading it gives drifts away from the one the ranges hold through the chain. Chi-square gate.
-//   - Elbow: a hinge plus pronation/supination. q_ua^* (x) q_fa = Rx(flexion) Rz(pronation), so
-//     the forearm's long axis seen from the upper arm has no x component: the pseudo-measurement
-//     h = (C_ua e_x) . (C_fa e_z) = 0 with sigma elbow_sigma (carrying angle, mounting error), on
-//     the segment axes (C M^T e) when the mounting is estimated.
+//   - Elbow: a hinge (flexion axis j1, fixed in the upper-arm unit) plus pronation (j2, fixed in
+//     the forearm unit): j1^T M j2 is constant for M = C_ua^T C_fa. Neither axis is assumed: both
+//     are estimated from the motion (joint_axes.hpp, the gyro constraint of a two-axis joint) with
+//     their covariance; arm.json's axes are a prior. Applied once per window as h = j1^T (M - M0)
+//     j2 = 0, only while j1 is known and the two-axis fit holds, gated on the window's own rates,
+//     R grown by the axes' share, and as a consider update on the two attitudes: the model's error
+//     (a real elbow is not two fixed axes) must not become bias or scale.
+//   - Mountings from the calibration pose (calibration_pose.hpp): the sensor-to-segment rotations
+//     found at the still start depend on the accelerometer and magnetometer readings then, so they
+//     follow those bias states (FusionMounting: H by the chain rule through the mounting).
 // Update. One shared scalar update for all of the above (~8 per tick): P h^T over h's non-zeros
 //   (3-25 of 50), the gate, then rank1_update: with the optimal gain the Joseph form
 //   (I - k h) P (I - k h)^T + k r k^T is exactly P - k (P h^T)^T, evaluated on the upper triangle
