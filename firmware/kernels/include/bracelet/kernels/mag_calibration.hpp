@@ -20,6 +20,9 @@
 // W0 = V diag(sqrt(lambda / k)) V^T / s (A = V diag(lambda) V^T) maps m - b onto the unit sphere,
 // F = det(W0)^(-1/3) and W = F W0 (Mardia & Jupp's symmetric square root of the ellipsoid form).
 //
+// Hard iron only (MagCalParams::soft_iron = false): the sphere |u|^2 + 2 g^T u + j = 0, least
+// squares in (g, j) on a 4 x 4 block of the same moments; W = I, F its radius.
+//
 // Robust step (residual trimming, an iterated trimmed least squares as in Rousseeuw & Leroy,
 // "Robust Regression and Outlier Detection", 1987, ch. 4): each pass computes the radial residual
 // r = |W (m - b)| - F of every sample to the last fit, keeps those with |r| <= max(trim_k * rms,
@@ -50,6 +53,10 @@ namespace bracelet::kernels {
 
 template <typename T>
 struct MagCalParams {
+  /// false: hard iron only (a sphere: W = I, the fit of the same moments' 4 x 4 block); for
+  /// sessions that pin the centre but not the shape, or a magnetometer already corrected for its
+  /// soft iron.
+  bool soft_iron = true;
   /// Normalisation of the moments [uT]: samples enter as (m - origin) / scale_uT. About the field
   /// (Earth: 25-65 uT) keeps the moments near 1.
   T scale_uT = T(50);
@@ -218,6 +225,7 @@ class MagEllipsoidAccumulator {
     using std::cbrt;
     using std::sqrt;
     if (n_ < p.min_samples) return out.status = MagFitStatus::kTooFewSamples;
+    if (!p.soft_iron) return solve_sphere(p, out);
     Eigen::Matrix<T, 9, 9> nm;
     Eigen::Matrix<T, 9, 1> rhs;
     for (int i = 0; i < 9; ++i) {
@@ -255,6 +263,33 @@ class MagEllipsoidAccumulator {
   }
 
  private:
+  // The sphere |u|^2 + 2 g^T u + j = 0: least squares in (g, j) on the rows and columns 5..8 of
+  // the moments (phi's 2x, 2y, 2z, 1) with the same target; centre -g, radius^2 |g|^2 - j.
+  MagFitStatus solve_sphere(const MagCalParams<T>& p, MagCalibration<T>& out) const {
+    using std::sqrt;
+    Eigen::Matrix<T, 4, 4> nm;
+    Eigen::Matrix<T, 4, 1> rhs;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) nm(i, j) = i <= j ? m_(5 + i, 5 + j) : m_(5 + j, 5 + i);
+      rhs(i) = m_(5 + i, 9);
+    }
+    const Eigen::LDLT<Eigen::Matrix<T, 4, 4>> ldlt(nm);
+    if (ldlt.info() != Eigen::Success) return out.status = MagFitStatus::kSingular;
+    const Eigen::Matrix<T, 4, 1> piv = ldlt.vectorD();
+    if (!(piv.minCoeff() > p.min_rcond * piv.maxCoeff())) {
+      return out.status = MagFitStatus::kSingular;
+    }
+    const Eigen::Matrix<T, 4, 1> q = ldlt.solve(rhs);
+    const Vec3<T> c = -q.template head<3>();
+    const T r2 = c.squaredNorm() - q(3);
+    if (!(r2 > T(0)) || !all_finite(q)) return out.status = MagFitStatus::kNotEllipsoid;
+    out.hard_iron_uT = origin_ + scale_ * c;
+    out.soft_iron = Mat3<T>::Identity();
+    out.field_uT = scale_ * sqrt(r2);
+    out.axis_ratio = T(1);
+    return out.status = MagFitStatus::kOk;
+  }
+
   Mat10 m_ = Mat10::Zero();
   Vec3<T> origin_ = Vec3<T>::Zero();
   T scale_ = T(50);
