@@ -1,4 +1,4 @@
-#include "io/json.hpp"
+#include "bracelet/hosted/json.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace bracelet::hostsim {
+namespace bracelet::hosted {
 
 Json Json::boolean(bool b) {
   Json j;
@@ -344,4 +344,4 @@ bool Json::parse_file(const std::string& path, Json& out, std::string& error) {
   return parse(ss.str(), path, out, error);
 }
 
-}  // namespace bracelet::hostsim
+}  // namespace bracelet::hosted

@@ -249,6 +249,11 @@ std::string format_trace(const Trace& t) {
     for (const auto& kv : d.settings) o << ' ' << kv.first << '=' << kv.second;
     o << '\n';
   }
+  for (const DeviceInfo& d : t.header.calibrations) {
+    o << "calibration " << d.name;
+    for (const auto& kv : d.settings) o << ' ' << kv.first << '=' << kv.second;
+    o << '\n';
+  }
   for (const std::string& n : t.header.notes) o << "note " << n << '\n';
   o << "---\n";
   for (const Record& r : t.records) o << format_record(r) << '\n';
@@ -312,21 +317,22 @@ bool parse_trace(const std::string& text, const std::string& source, Trace& out,
         out.header.producer = rest;
       } else if (key == "note") {
         out.header.notes.push_back(rest);
-      } else if (key == "device") {
+      } else if (key == "device" || key == "calibration") {
         const auto tok = split_ws(rest);
-        if (tok.empty()) return fail("device line without a name");
+        if (tok.empty()) return fail(key + " line without a name");
         DeviceInfo d;
         d.name = tok[0];
         for (std::size_t i = 1; i < tok.size(); ++i) {
           const std::size_t eq = tok[i].find('=');
           if (eq == std::string::npos || eq == 0) {
-            return fail("device setting \"" + tok[i] + "\" is not key=value");
+            return fail(key + " setting \"" + tok[i] + "\" is not key=value");
           }
           d.settings.emplace_back(tok[i].substr(0, eq), tok[i].substr(eq + 1));
         }
-        out.header.devices.push_back(std::move(d));
+        (key == "device" ? out.header.devices : out.header.calibrations).push_back(std::move(d));
       } else {
-        return fail("unknown header line \"" + key + "\" (expected producer, device, note or ---)");
+        return fail("unknown header line \"" + key +
+                    "\" (expected producer, device, calibration, note or ---)");
       }
       continue;
     }

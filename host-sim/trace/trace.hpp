@@ -62,7 +62,10 @@ struct DeviceInfo {
 struct Header {
   std::string producer;  ///< what made the trace ("host-sim record-broad ...", "node ...")
   std::vector<DeviceInfo> devices;  ///< device models (or real devices) and their settings
-  std::vector<std::string> notes;   ///< free text
+  /// `calibration NAME KEY=VALUE...` lines: the calibration each device's driver applied (NAME
+  /// the device, e.g. mpu9250, upper_arm, forearm; keys: firmware/hosted calibration_file.hpp).
+  std::vector<DeviceInfo> calibrations;
+  std::vector<std::string> notes;  ///< free text
 };
 
 struct Trace {

@@ -152,8 +152,9 @@ TEST_P(DriverTest, CalibrationIsApplied) {
   cal.gyro_bias_rad_s[2] = 0.5f;
   cal.accel_offset_m_s2[0] = 0.5f;
   cal.accel_scale[1] = 2.0f;
-  cal.mag_offset_uT[0] = 12.0f;
-  cal.mag_scale[2] = 0.5f;
+  cal.mag_hard_iron_uT[0] = 12.0f;
+  cal.mag_soft_iron[2][2] = 0.5f;
+  cal.mag_soft_iron[1][0] = 0.25f;  // soft iron couples the axes: y += 0.25 (x - 12)
   drv->set_calibration(cal);
   start();
   mpu::Sample s;
@@ -164,6 +165,7 @@ TEST_P(DriverTest, CalibrationIsApplied) {
   EXPECT_NEAR(s.acc_m_s2[0], w.acc_m_s2(0) - 0.5, 2e-3);
   EXPECT_NEAR(s.acc_m_s2[1], 2.0 * w.acc_m_s2(1), 5e-3);
   EXPECT_NEAR(s.mag_uT[0], w.mag_uT(0) - 12.0, 0.1);
+  EXPECT_NEAR(s.mag_uT[1], w.mag_uT(1) + 0.25 * (w.mag_uT(0) - 12.0), 0.1);
   EXPECT_NEAR(s.mag_uT[2], 0.5 * w.mag_uT(2), 0.1);
 }
 

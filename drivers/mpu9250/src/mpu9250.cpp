@@ -190,8 +190,11 @@ void Mpu9250::convert(const std::uint8_t* imu, const std::uint8_t* mag, Sample& 
   }
   // AK8963 axes in the accel/gyro frame: x_mpu = y_ak, y_mpu = x_ak, z_mpu = -z_ak.
   const float m_mpu[3] = {m_ak[1], m_ak[0], -m_ak[2]};
+  const float d[3] = {m_mpu[0] - cal_.mag_hard_iron_uT[0], m_mpu[1] - cal_.mag_hard_iron_uT[1],
+                      m_mpu[2] - cal_.mag_hard_iron_uT[2]};
   for (int i = 0; i < 3; ++i) {
-    out.mag_uT[i] = (m_mpu[i] - cal_.mag_offset_uT[i]) * cal_.mag_scale[i];
+    const float* w = cal_.mag_soft_iron[i];
+    out.mag_uT[i] = w[0] * d[0] + w[1] * d[1] + w[2] * d[2];
   }
   out.mag_valid = true;
 }

@@ -1,5 +1,6 @@
 // A small JSON value, parser and writer for the project's own files (trials.json, arm.json,
-// summary.json). The parser reports errors as file:line:column.
+// summary.json, the calibration file). The parser reports errors as file:line:column. host-sim
+// reaches it as io/json.hpp (bracelet::hostsim::Json).
 #pragma once
 
 #include <map>
@@ -7,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace bracelet::hostsim {
+namespace bracelet::hosted {
 
 class Json {
  public:
@@ -56,4 +57,4 @@ class Json {
   std::vector<std::pair<std::string, Json>> object_;
 };
 
-}  // namespace bracelet::hostsim
+}  // namespace bracelet::hosted

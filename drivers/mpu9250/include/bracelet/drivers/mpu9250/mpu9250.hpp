@@ -69,14 +69,17 @@ struct Config {
 };
 
 /// Calibration, applied in the accel/gyro frame after scaling (and after the mag axis remap):
-///   gyr = gyr_raw - gyro_bias;  acc = (acc_raw - accel_offset) * accel_scale;
-///   mag = (mag_raw - mag_offset) * mag_scale   (hard-iron offset, per-axis soft-iron scale).
+///   gyr = gyr_raw - gyro_bias;  acc = (acc_raw - accel_offset) .* accel_scale;
+///   mag = mag_soft_iron (mag_raw - mag_hard_iron)   (a 3 x 3 matrix, row-major).
+/// The defaults change nothing. The calibration file (firmware/hosted calibration_file.hpp) and
+/// the kernels that find the values (kernels/mag_calibration.hpp, imu_calibration.hpp) use the
+/// same model.
 struct Calibration {
   float gyro_bias_rad_s[3] = {0.0f, 0.0f, 0.0f};
   float accel_offset_m_s2[3] = {0.0f, 0.0f, 0.0f};
   float accel_scale[3] = {1.0f, 1.0f, 1.0f};
-  float mag_offset_uT[3] = {0.0f, 0.0f, 0.0f};
-  float mag_scale[3] = {1.0f, 1.0f, 1.0f};
+  float mag_hard_iron_uT[3] = {0.0f, 0.0f, 0.0f};
+  float mag_soft_iron[3][3] = {{1.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, {0.0f, 0.0f, 1.0f}};
 };
 
 /// Driver results. Each fault has its own value so the app can count it and act.
