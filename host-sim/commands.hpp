@@ -21,5 +21,9 @@ int cmd_bundle_motions(int argc, char** argv);
 int cmd_run_bundle(int argc, char** argv);
 int cmd_eval_fusion(int argc, char** argv);
 int cmd_uwb_sim(int argc, char** argv);
+int cmd_calibrate_mag(int argc, char** argv);
+int cmd_calibrate_gyro(int argc, char** argv);
+int cmd_calibrate_acc(int argc, char** argv);
+int cmd_eval_mag_cal(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

@@ -49,6 +49,11 @@ const Command kCommands[] = {
     {"uwb-sim", cmd_uwb_sim,
      "uwb-sim [--rounds N] [--seed S] [--distance M] [--tag-ppm P] [--anchor-ppm P] [--noise M] "
      "[--loss P] [--nlos P] [--trace OUT.trace]"},
+    {"calibrate-mag", cmd_calibrate_mag,
+     "calibrate-mag RECORDING --out CAL.json [--sensor ID] [--coverage F] [--trim K] [--passes N]"},
+    {"calibrate-gyro", cmd_calibrate_gyro, "calibrate-gyro RECORDING --out CAL.json [--sensor ID]"},
+    {"calibrate-acc", cmd_calibrate_acc, "calibrate-acc RECORDING --out CAL.json [--sensor ID]"},
+    {"eval-mag-cal", cmd_eval_mag_cal, "eval-mag-cal [DIR] [--json OUT.json]"},
 };
 
 void print_usage(std::FILE* f) {

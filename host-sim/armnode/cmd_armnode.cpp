@@ -12,6 +12,7 @@
 
 #include "armnode/node_runner.hpp"
 #include "armnode/summary.hpp"
+#include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "fusion/run_fusion.hpp"
 #include "io/cli.hpp"
@@ -102,8 +103,10 @@ int cmd_run_recording(int argc, char** argv) {
       "  --orient-filter: the segment orientation filter of imu_euler and imu_rk4, madgwick (the\n"
       "  paper's, default) or best (the project's OrientEskf in its place, per unit).\n"
       "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1\n"
-      "  (names: host-sim/fusion/README.md, as eval-fusion --set).\n";
-  std::string dir, out_dir, trace_out, best_label;
+      "  (names: host-sim/fusion/README.md, as eval-fusion --set).\n"
+      "  --calibration CAL.json | UA.json,FA.json: each unit's IMU samples corrected with its\n"
+      "  calibration file before the virtual MPU-9250s (host-sim/calibration/README.md).\n";
+  std::string dir, out_dir, trace_out, best_label, calibration, calibration_note;
   NodeRunOptions opt;
   bool have_method = false;
   for (int i = 1; i < argc; ++i) {
@@ -124,6 +127,8 @@ int cmd_run_recording(int argc, char** argv) {
       out_dir = argv[++i];
     } else if (a == "--trace-out" && i + 1 < argc) {
       trace_out = argv[++i];
+    } else if (a == "--calibration" && i + 1 < argc) {
+      calibration = argv[++i];
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
     } else if (a == "--orient-filter" && i + 1 < argc) {
@@ -148,7 +153,9 @@ int cmd_run_recording(int argc, char** argv) {
   }
   std::string error;
   Recording rec;
-  if (!read_recording(dir, rec, error)) {
+  if (!read_recording(dir, rec, error) ||
+      (!calibration.empty() &&
+       !apply_calibration_files(rec, calibration, calibration_note, error))) {
     std::fprintf(stderr, "run-recording: %s\n", error.c_str());
     return 1;
   }
@@ -161,6 +168,7 @@ int cmd_run_recording(int argc, char** argv) {
     std::fprintf(stderr, "run-recording: %s\n", error.c_str());
     return 1;
   }
+  if (!calibration_note.empty()) tr.header.notes.push_back(calibration_note);
   if (!make_dir(out_dir, error) ||
       !armnode::write_estimate_csv(out_dir + "/estimate.csv", out, error) ||
       (!trace_out.empty() && !trace::save_trace(trace_out, tr, error))) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "bracelet/hosted/calibration_file.hpp"
 #include "commands.hpp"
 #include "imu_node/node_run.hpp"
 #include "io/cli.hpp"
@@ -22,6 +23,7 @@ namespace {
 
 const char kRecordHelp[] =
     "usage: host-sim record-broad TRIAL --out TRACE [--bus spi|i2c] [--start S] [--seconds S]\n"
+    "                             [--calibration CAL.json]\n"
     "\n"
     "Brings TRIAL (a BROAD .mat or an IMU CSV) to 100 Hz (host-sim resample: linear "
     "interpolation),\n"
@@ -31,18 +33,23 @@ const char kRecordHelp[] =
     "  --start    first second of the trial to use, default 0\n"
     "  --seconds  length of the piece to use, default: all\n"
     "  --scalar, --filter  the IMU loop's arithmetic and orientation filter while recording (as\n"
-    "             replay's; the trace does not depend on them)\n";
+    "             replay's; the trace does not depend on them)\n"
+    "  --calibration CAL.json  the driver applies it (firmware/hosted/README.md); the trace\n"
+    "             records it in a `calibration mpu9250` header line\n";
 
 const char kReplayHelp[] =
     "usage: host-sim replay TRACE --out OUT.csv [--scalar float|double|fixed] [--filter "
     "madgwick|best]\n"
+    "                       [--calibration CAL.json]\n"
     "\n"
     "Replays TRACE through the node's driver and IMU loop and writes t_s,qw,qx,qy,qz per 100 Hz\n"
     "tick (t_s from the first sample). Stops with the trace line and what differed when the\n"
     "firmware does something the trace does not hold; records left over are an error too.\n"
     "  --scalar   arithmetic of the orientation loop, default float (the node's)\n"
     "  --filter   the loop's orientation filter (ImuNode's setting): madgwick (default, RK4) or\n"
-    "             best (the project's OrientEskf, as host-sim orient --filter best)\n";
+    "             best (the project's OrientEskf, as host-sim orient --filter best)\n"
+    "  --calibration CAL.json  the driver applies this instead of the trace's `calibration\n"
+    "             mpu9250` line (by default the trace's, none: no calibration)\n";
 
 const char kEvalHelp[] =
     "usage: host-sim eval-replay [DIR] [--bus spi|i2c] [--scalar float|double|fixed] [--tol DEG]\n"
@@ -59,7 +66,7 @@ const char kEvalHelp[] =
 
 struct Args {
   std::vector<std::string> pos;
-  std::string out;
+  std::string out, calibration;
   NodeBus bus = NodeBus::kSpi;
   ScalarKind scalar = ScalarKind::kFloat;
   kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick;
@@ -89,10 +96,10 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
     if (s == "--help" || s == "-h") {
       std::fputs(help, stdout);
       return 0;
-    } else if (s == "--out") {
+    } else if (s == "--out" || s == "--calibration") {
       const char* v = value();
       if (!v) return 2;
-      a.out = v;
+      (s == "--out" ? a.out : a.calibration) = v;
     } else if (s == "--bus") {
       const char* v = value();
       if (!v) return 2;
@@ -200,6 +207,16 @@ int cmd_record_broad(int argc, char** argv) {
     opt.producer += buf;
   }
   opt.producer += ")";
+  if (!a.calibration.empty()) {
+    hosted::CalibrationFile cal;
+    if (!hosted::load_calibration(a.calibration, cal, err)) {
+      std::fprintf(stderr, "record-broad: %s\n", err.c_str());
+      return 1;
+    }
+    opt.calibrated = true;
+    opt.calibration = hosted::to_driver(cal);
+    opt.calibration_sensor = cal.sensor;
+  }
   trace::Trace t;
   NodeRunResult res;
   if (!record_node(rec, opt, t, res, err) || !trace::save_trace(a.out, t, err)) {
@@ -226,7 +243,17 @@ int cmd_replay(int argc, char** argv) {
     return 1;
   }
   NodeRunResult res;
-  if (!replay_node(t, a.pos[0], a.scalar, res, err, a.filter)) {
+  drivers::mpu9250::Calibration cal;
+  if (!a.calibration.empty()) {
+    hosted::CalibrationFile file;
+    if (!hosted::load_calibration(a.calibration, file, err)) {
+      std::fprintf(stderr, "replay: %s\n", err.c_str());
+      return 1;
+    }
+    cal = hosted::to_driver(file);
+  }
+  if (!replay_node(t, a.pos[0], a.scalar, res, err, a.filter,
+                   a.calibration.empty() ? nullptr : &cal)) {
     std::fprintf(stderr, "replay: %s\n", err.c_str());
     return 1;
   }
@@ -243,7 +270,7 @@ int cmd_replay(int argc, char** argv) {
 int cmd_eval_replay(int argc, char** argv) {
   Args a;
   if (const int rc = parse_args("eval-replay", kEvalHelp, argc, argv, a); rc >= 0) return rc;
-  if (a.pos.size() > 1) {
+  if (a.pos.size() > 1 || !a.calibration.empty()) {
     std::fputs(kEvalHelp, stderr);
     return 2;
   }

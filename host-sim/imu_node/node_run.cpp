@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
+#include "bracelet/hosted/calibration_file.hpp"
 #include "devices/mpu9250_bench.hpp"
 #include "trace/recording.hpp"
 #include "trace/replay.hpp"
@@ -122,6 +123,7 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
   Wiring w;
   w.bus = opt.bus;
   auto drv = make_driver(w, rspi, ri2c, rclock);
+  drv->set_calibration(opt.calibration);
   try {
     if (!run_any(
             opt.scalar, opt.filter, *drv, rgpio, rclock, w.int_line, [&] { bench.start(10000); },
@@ -160,6 +162,12 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
                  {"samples", std::to_string(rec.size())},
                  {"first_sample_us", std::to_string(bench.sample_time_us(0))}};
   out.header.devices.push_back(fd);
+  if (opt.calibrated) {
+    trace::DeviceInfo cal;
+    cal.name = "mpu9250";
+    cal.settings = hosted::calibration_trace_settings(opt.calibration, opt.calibration_sensor);
+    out.header.calibrations.push_back(cal);
+  }
   out.header.notes.push_back(
       "firmware: drivers/mpu9250 default Config (accel +-8 g, gyro +-2000 dps, DLPF 3, 100 Hz), "
       "firmware/app ImuNode");
@@ -167,7 +175,8 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
 }
 
 bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind scalar,
-                 NodeRunResult& result, std::string& error, kernels::OrientFilterKind filter) {
+                 NodeRunResult& result, std::string& error, kernels::OrientFilterKind filter,
+                 const drivers::mpu9250::Calibration* calibration) {
   const trace::DeviceInfo* dev = nullptr;
   for (const auto& d : t.header.devices) {
     if (d.name == "mpu9250") dev = &d;
@@ -205,8 +214,19 @@ bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind sc
   if (!num("int_line", dev->get("int_line", "0"), 0xFFFFFFFFul, x)) return false;
   w.int_line = static_cast<std::uint32_t>(x);
 
+  mpu::Calibration cal;
+  for (const auto& c : t.header.calibrations) {
+    std::string sensor;
+    if (c.name == "mpu9250" &&
+        !hosted::parse_calibration_trace_settings(c.settings, source + ": calibration mpu9250", cal,
+                                                  sensor, error)) {
+      return false;
+    }
+  }
+  if (calibration) cal = *calibration;
   trace::Replay replay(t, source);
   auto drv = make_driver(w, replay.spi(), replay.i2c(), replay.clock());
+  drv->set_calibration(cal);
   const bool ok = run_any(
       scalar, filter, *drv, replay.gpio(), replay.clock(), w.int_line, [] {}, result, error);
   const std::string report = replay.finish_report();

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "bracelet/app/imu_node.hpp"
+#include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "bracelet/kernels/orient_filter.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/run_orientation.hpp"
@@ -27,6 +28,11 @@ struct NodeRecordOptions {
   /// Orientation filter of the loop while recording (the trace does not depend on it either).
   kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick;
   std::string producer;  ///< header "producer" text
+  /// The driver's calibration while recording (the identity by default); a `calibration mpu9250`
+  /// header line records it when `calibrated`.
+  bool calibrated = false;
+  drivers::mpu9250::Calibration calibration{};
+  std::string calibration_sensor;  ///< the calibration file's sensor id, for the header line
 };
 
 struct NodeRunResult {
@@ -44,12 +50,15 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
                  NodeRunResult& result, std::string& error);
 
 /// Replays a trace through the same driver and loop. The bus and wiring (spi cs / i2c address, INT
-/// line) come from the trace's `device mpu9250` header line. False with `error` set when the replay
-/// diverged, ran past the end, or left records over (the message names the trace line).
+/// line) come from the trace's `device mpu9250` header line, the driver's calibration from its
+/// `calibration mpu9250` line (none: the identity) unless `calibration` overrides it. False with
+/// `error` set when the replay diverged, ran past the end, or left records over (the message
+/// names the trace line), or the calibration line is malformed.
 /// `filter`: the loop's orientation filter (ImuNode's setting), Madgwick by default.
 bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind scalar,
                  NodeRunResult& result, std::string& error,
-                 kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick);
+                 kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick,
+                 const drivers::mpu9250::Calibration* calibration = nullptr);
 
 /// One orientation per sample of a 100 Hz recording of `n` samples from a run's (t_s, q): sample k
 /// takes the output at t_s = k / 100; samples before the first output take the first one, gaps take

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "io/cli.hpp"
 #include "io/imu_recording.hpp"
@@ -26,6 +27,7 @@ const char kHelp[] =
     "usage: host-sim eval-broad [DIR] [--json OUT.json] [--filters F1,F2] [--scalars S1,S2]\n"
     "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--rate HZ] "
     "[--best-params P]\n"
+    "                           [--calibration CAL.json]\n"
     "\n"
     "Runs the filters on every trial (*.mat) in DIR (default ../shared/data/broad) and prints the\n"
     "total, heading and inclination RMSE [deg] per trial and per group of DIR/trials.json (when\n"
@@ -37,7 +39,8 @@ const char kHelp[] =
     "  --6d        no magnetometer (inclination is the measure that matters then)\n"
     "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate)\n"
     "  --best-params name=value,...  overrides of the best filter's parameters (OrientEskfParams,\n"
-    "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n";
+    "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n"
+    "  --calibration CAL.json  applied to every trial first (before --rate), as the driver does\n";
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -82,7 +85,7 @@ int cmd_eval_broad(int argc, char** argv) {
   std::string dir = "../shared/data/broad", json_out = "eval-broad.json";
   std::vector<std::string> filters = {"madgwick-euler", "madgwick-rk4", "best"},
                            scalars = {"double"};
-  std::string best_params;
+  std::string best_params, cal_path;
   std::vector<double> betas = {0.08};
   bool six_d = false;
   bool dir_set = false;
@@ -117,6 +120,8 @@ int cmd_eval_broad(int argc, char** argv) {
       }
     } else if (a == "--6d") {
       six_d = true;
+    } else if (a == "--calibration") {
+      cal_path = value();
     } else if (a == "--rate") {
       const std::string v = value();
       if (!parse_number(v.c_str(), rate_hz) || !(rate_hz > 0)) {
@@ -213,7 +218,8 @@ int cmd_eval_broad(int argc, char** argv) {
     std::fprintf(stderr, "[%zu/%zu] %s\n", k + 1, files.size(), files[k].c_str());
     ImuRecording rec;
     std::string err;
-    if (!load_imu_recording(path, rec, err)) {
+    if (!load_imu_recording(path, rec, err) ||
+        (!cal_path.empty() && !apply_calibration_file(rec, cal_path, err))) {
       std::fprintf(stderr, "eval-broad: %s\n", err.c_str());
       ++failures;
       continue;

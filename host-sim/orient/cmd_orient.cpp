@@ -4,6 +4,7 @@
 #include <cstring>
 #include <string>
 
+#include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "io/cli.hpp"
 #include "io/imu_recording.hpp"
@@ -14,7 +15,7 @@ namespace {
 
 const char kOrientHelp[] =
     "usage: host-sim orient [--filter madgwick-euler|madgwick-rk4|best] [--beta B] [--scalar "
-    "double|float|fixed] [--6d] [--best-params P] IN --out OUT.csv\n"
+    "double|float|fixed] [--6d] [--best-params P] [--calibration CAL.json] IN --out OUT.csv\n"
     "\n"
     "Runs the orientation filter over IN at IN's own rate and writes OUT.csv with a header and one "
     "row\n"
@@ -27,13 +28,15 @@ const char kOrientHelp[] =
     "  --scalar   arithmetic of the kernel, default double\n"
     "  --6d       ignore the magnetometer\n"
     "  --best-params name=value,...  overrides of the best filter's parameters "
-    "(OrientEskfParams)\n";
+    "(OrientEskfParams)\n"
+    "  --calibration  apply CAL.json (firmware/hosted/README.md) to IN first, as the driver "
+    "does\n";
 
 }  // namespace
 
 int cmd_orient(int argc, char** argv) {
   OrientOptions opt;
-  std::string in, out;
+  std::string in, out, cal_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> const char* {
@@ -76,6 +79,8 @@ int cmd_orient(int argc, char** argv) {
       }
     } else if (a == "--out") {
       out = value("--out");
+    } else if (a == "--calibration") {
+      cal_path = value("--calibration");
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "orient: unknown option '%s'\n%s", a.c_str(), kOrientHelp);
       return 2;
@@ -93,7 +98,8 @@ int cmd_orient(int argc, char** argv) {
 
   ImuRecording rec;
   std::string err;
-  if (!load_imu_recording(in, rec, err)) {
+  if (!load_imu_recording(in, rec, err) ||
+      (!cal_path.empty() && !apply_calibration_file(rec, cal_path, err))) {
     std::fprintf(stderr, "orient: %s\n", err.c_str());
     return 1;
   }
