@@ -224,6 +224,11 @@ Error Dw1000::write_u40(std::uint8_t file, std::uint16_t sub, std::uint64_t v) {
   return write(file, sub, b, 5);
 }
 
+// The events that raise the IRQ pin (SYS_MASK): TX done, good frame, every RX error and timeout.
+constexpr std::uint32_t kEventMask = static_cast<std::uint32_t>(
+    (reg::kStatusTxFrs | reg::kStatusRxFcg | reg::kStatusAllRxErr | reg::kStatusAllRxTo) &
+    ~reg::kStatusLdeErr);
+
 #define BRACELET_DW_TRY(expr)        \
   do {                               \
     const Error e_ = (expr);         \
@@ -254,10 +259,7 @@ Error Dw1000::init() {
   BRACELET_DW_TRY(write_u16(reg::kPmsc, reg::kPmscCtrl0, 0x0200));
   spi_hz_ = config_.spi_hz;
   BRACELET_DW_TRY(configure(config_));
-  const std::uint64_t mask =
-      reg::kStatusTxFrs | reg::kStatusRxFcg | reg::kStatusAllRxErr | reg::kStatusAllRxTo;
-  BRACELET_DW_TRY(
-      write_u32(reg::kSysMask, 0, static_cast<std::uint32_t>(mask & ~reg::kStatusLdeErr)));
+  BRACELET_DW_TRY(write_u32(reg::kSysMask, 0, kEventMask));
   BRACELET_DW_TRY(clear_status(0xFFFFFFFFFull));
   initialised_ = true;
   return Error::kOk;
@@ -434,6 +436,14 @@ Event Dw1000::rx_error(std::uint64_t /*bits*/, EventKind kind, std::uint32_t& co
     ev.kind = EventKind::kError;
   }
   return ev;
+}
+
+Error Dw1000::irq_pending(bool& pending) {
+  pending = false;
+  std::uint32_t st = 0;
+  BRACELET_DW_TRY(read_u32(reg::kSysStatus, 0, st));
+  pending = (st & kEventMask) != 0;
+  return Error::kOk;
 }
 
 Event Dw1000::poll() {

@@ -2,7 +2,6 @@
 // host-sim eval-mag-cal [DIR]: the magnetometer fit on every BROAD trial, with the heading of the
 // orientation filters before and after each trial's own calibration.
 // host-sim/calibration/README.md.
-#include <dirent.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -17,6 +16,7 @@
 #include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "io/cli.hpp"
+#include "io/dir_list.hpp"
 #include "io/imu_recording.hpp"
 #include "io/json.hpp"
 #include "orient/broad_error.hpp"
@@ -225,17 +225,11 @@ int cmd_eval_mag_cal(int argc, char** argv) {
     }
   }
   std::vector<std::string> files;
-  if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d)) {
-      const std::string n = e->d_name;
-      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".mat") == 0) files.push_back(n);
-    }
-    closedir(d);
-  } else {
-    std::fprintf(stderr, "eval-mag-cal: cannot open directory %s\n", dir.c_str());
+  std::string list_err;
+  if (!list_files(dir, ".mat", files, list_err)) {
+    std::fprintf(stderr, "eval-mag-cal: %s\n", list_err.c_str());
     return 1;
   }
-  std::sort(files.begin(), files.end());
   if (files.empty()) {
     std::fprintf(stderr, "eval-mag-cal: no .mat trials in %s\n", dir.c_str());
     return 1;

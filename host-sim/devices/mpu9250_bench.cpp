@@ -27,6 +27,14 @@ std::uint64_t Mpu9250Bench::sample_time_us(std::size_t k) const {
          static_cast<std::uint64_t>(std::llround(static_cast<double>(k) * 1e6 / rate_hz_));
 }
 
+bool Mpu9250Bench::latch_due() {
+  if (!started_) return true;
+  while (next_ < samples_.size() && sample_time_us(next_) <= clock_.now_us()) {
+    model_.push_sample(samples_[next_++]);
+  }
+  return next_ < samples_.size();
+}
+
 hal::Status Mpu9250Bench::BenchSpi::transfer(std::uint8_t cs, const std::uint8_t* tx,
                                              std::uint8_t* rx, std::size_t len,
                                              std::uint32_t clock_hz) {

@@ -6,6 +6,9 @@
 // at start_us + k / rate; its data-ready edge comes then, unless the model's interrupt is disabled
 // (not configured yet, chip reset) or the sample is in `drop_edge` (the missed data-ready fault).
 // After the last sample, wait_edge returns hal::Status::kEndOfTrace: the feed is over.
+// For firmware that polls INT_STATUS instead of waiting on the INT line (app/polled_data_ready.hpp)
+// latching_clock() is the clock whose sleeps also latch the samples that have come due (without
+// edges: nobody waits on the line).
 #pragma once
 
 #include <cstddef>
@@ -45,6 +48,10 @@ class Mpu9250Bench {
   hal::I2c& i2c() { return i2c_; }
   hal::Gpio& gpio() { return gpio_; }
   SimClock& clock() { return clock_; }
+  /// clock() whose sleep_us() then latches every sample due by the new time (latch_due()).
+  hal::Clock& latching_clock() { return latching_clock_; }
+  /// Latches into the model every sample whose time has come; false once the feed is over.
+  bool latch_due();
   Mpu9250Model& model() { return model_; }
 
   /// The samples to deliver, at `rate_hz`, the first one `first_delay_us` after start().
@@ -79,6 +86,18 @@ class Mpu9250Bench {
    private:
     Mpu9250Bench& b_;
   };
+  class LatchingClock : public hal::Clock {
+   public:
+    explicit LatchingClock(Mpu9250Bench& b) : b_(b) {}
+    std::uint64_t now_us() override { return b_.clock_.now_us(); }
+    void sleep_us(std::uint32_t us) override {
+      b_.clock_.sleep_us(us);
+      b_.latch_due();
+    }
+
+   private:
+    Mpu9250Bench& b_;
+  };
   class BenchGpio : public hal::Gpio {
    public:
     explicit BenchGpio(Mpu9250Bench& b) : b_(b) {}
@@ -96,6 +115,7 @@ class Mpu9250Bench {
   BenchSpi spi_{*this};
   BenchI2c i2c_{*this};
   BenchGpio gpio_{*this};
+  LatchingClock latching_clock_{*this};
   std::vector<ImuSampleSi> samples_;
   double rate_hz_ = 100.0;
   std::uint64_t start_us_ = 0;

@@ -1,6 +1,5 @@
 // host-sim record-broad, replay and eval-replay: the node's IMU loop against the virtual MPU-9250
 // and from recorded traces.
-#include <dirent.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +12,7 @@
 #include "commands.hpp"
 #include "imu_node/node_run.hpp"
 #include "io/cli.hpp"
+#include "io/dir_list.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/broad_error.hpp"
 #include "orient/run_orientation.hpp"
@@ -23,7 +23,7 @@ namespace {
 
 const char kRecordHelp[] =
     "usage: host-sim record-broad TRIAL --out TRACE [--bus spi|i2c] [--start S] [--seconds S]\n"
-    "                             [--calibration CAL.json]\n"
+    "                             [--calibration CAL.json] [--poll-us N]\n"
     "\n"
     "Brings TRIAL (a BROAD .mat or an IMU CSV) to 100 Hz (host-sim resample: linear "
     "interpolation),\n"
@@ -35,7 +35,9 @@ const char kRecordHelp[] =
     "  --scalar, --filter  the IMU loop's arithmetic and orientation filter while recording (as\n"
     "             replay's; the trace does not depend on them)\n"
     "  --calibration CAL.json  the driver applies it (firmware/hosted/README.md); the trace\n"
-    "             records it in a `calibration mpu9250` header line\n";
+    "             records it in a `calibration mpu9250` header line\n"
+    "  --poll-us N  no INT line: data-ready polled from INT_STATUS every N us (as the Linux\n"
+    "             program's bus.data_ready = poll); replay polls the same way\n";
 
 const char kReplayHelp[] =
     "usage: host-sim replay TRACE --out OUT.csv [--scalar float|double|fixed] [--filter "
@@ -70,7 +72,7 @@ struct Args {
   NodeBus bus = NodeBus::kSpi;
   ScalarKind scalar = ScalarKind::kFloat;
   kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick;
-  double start_s = 0.0, seconds = -1.0, tol_deg = 0.5;
+  double start_s = 0.0, seconds = -1.0, tol_deg = 0.5, poll_us = 0.0;
 };
 
 // Returns -1 to go on, else the exit code.
@@ -131,6 +133,12 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
       if (!number(a.seconds)) return 2;
     } else if (s == "--tol") {
       if (!number(a.tol_deg)) return 2;
+    } else if (s == "--poll-us") {
+      if (!number(a.poll_us)) return 2;
+      if (a.poll_us < 1 || a.poll_us > 10000 || a.poll_us != std::floor(a.poll_us)) {
+        std::fprintf(stderr, "%s: --poll-us takes a whole number of us 1..10000\n", cmd);
+        return 2;
+      }
     } else if (!s.empty() && s[0] == '-') {
       std::fprintf(stderr, "%s: unknown option '%s'\n%s", cmd, s.c_str(), help);
       return 2;
@@ -217,6 +225,7 @@ int cmd_record_broad(int argc, char** argv) {
     opt.calibration = hosted::to_driver(cal);
     opt.calibration_sensor = cal.sensor;
   }
+  opt.poll_interval_us = static_cast<std::uint32_t>(a.poll_us);
   trace::Trace t;
   NodeRunResult res;
   if (!record_node(rec, opt, t, res, err) || !trace::save_trace(a.out, t, err)) {
@@ -270,23 +279,18 @@ int cmd_replay(int argc, char** argv) {
 int cmd_eval_replay(int argc, char** argv) {
   Args a;
   if (const int rc = parse_args("eval-replay", kEvalHelp, argc, argv, a); rc >= 0) return rc;
-  if (a.pos.size() > 1 || !a.calibration.empty()) {
+  if (a.pos.size() > 1 || !a.calibration.empty() || a.poll_us > 0) {
     std::fputs(kEvalHelp, stderr);
     return 2;
   }
   const std::string dir = a.pos.empty() ? "../shared/data/broad" : a.pos[0];
   std::vector<std::string> files;
-  if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d)) {
-      const std::string n = e->d_name;
-      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".mat") == 0) files.push_back(dir + "/" + n);
-    }
-    closedir(d);
-  } else {
-    std::fprintf(stderr, "eval-replay: cannot open directory %s\n", dir.c_str());
+  std::string list_err;
+  if (!list_files(dir, ".mat", files, list_err)) {
+    std::fprintf(stderr, "eval-replay: %s\n", list_err.c_str());
     return 1;
   }
-  std::sort(files.begin(), files.end());
+  for (std::string& f : files) f = dir + "/" + f;
   if (files.empty()) {
     std::fprintf(stderr, "eval-replay: no .mat files in %s\n", dir.c_str());
     return 1;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "bracelet/app/polled_data_ready.hpp"
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "bracelet/hosted/calibration_file.hpp"
 #include "devices/mpu9250_bench.hpp"
@@ -25,6 +26,7 @@ struct Wiring {
   std::uint8_t spi_cs = devices::Mpu9250Bench::kSpiCs;
   std::uint8_t i2c_addr = mpu::kMpuI2cAddr;
   std::uint32_t int_line = devices::Mpu9250Bench::kIntLine;
+  std::uint32_t poll_interval_us = 0;  ///< > 0: data-ready polled (no INT line)
 };
 
 template <typename T>
@@ -83,10 +85,31 @@ bool run_any(ScalarKind scalar, kernels::OrientFilterKind filter, mpu::Mpu9250& 
 
 std::unique_ptr<mpu::Mpu9250> make_driver(const Wiring& w, hal::Spi& spi, hal::I2c& i2c,
                                           hal::Clock& clock) {
-  const mpu::Config cfg;  // the firmware's configuration: the defaults
+  mpu::Config cfg;  // the firmware's configuration: the defaults, INT latched when polled
+  cfg.latch_int = w.poll_interval_us > 0;
   if (w.bus == NodeBus::kSpi) return std::make_unique<mpu::Mpu9250>(spi, w.spi_cs, clock, cfg);
   return std::make_unique<mpu::Mpu9250>(i2c, w.i2c_addr, clock, cfg);
 }
+
+// The polled loop's SPI while recording: the bench's, until its feed is over and the last sample
+// has been taken; then a poll of INT_STATUS answers end-of-trace (recorded), as the bench's own
+// data-ready wait does, so the loop stops there and a replay of the trace stops at the same poll.
+class UntilEndOfFeed : public hal::Spi {
+ public:
+  explicit UntilEndOfFeed(devices::Mpu9250Bench& bench) : bench_(bench) {}
+  hal::Status transfer(std::uint8_t cs, const std::uint8_t* tx, std::uint8_t* rx, std::size_t len,
+                       std::uint32_t clock_hz) override {
+    const bool poll = len == 2 && tx && tx[0] == (mpu::reg::kIntStatus | mpu::bits::kSpiRead);
+    if (poll && bench_.samples_pushed() >= bench_.size() &&
+        !(bench_.model().reg(mpu::reg::kIntStatus) & mpu::bits::kIntStatusRawDataRdy)) {
+      return hal::Status::kEndOfTrace;
+    }
+    return bench_.spi().transfer(cs, tx, rx, len, clock_hz);
+  }
+
+ private:
+  devices::Mpu9250Bench& bench_;
+};
 
 std::string join3(const std::array<std::uint8_t, 3>& a) {
   return std::to_string(a[0]) + "," + std::to_string(a[1]) + "," + std::to_string(a[2]);
@@ -116,17 +139,26 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
   bench.set_samples(std::move(feed), rec.rate_hz);
 
   trace::Recorder recorder(bench.clock());
-  trace::RecordingSpi rspi(bench.spi(), recorder);
+  UntilEndOfFeed until_end(bench);
+  trace::RecordingSpi rspi(opt.poll_interval_us ? static_cast<hal::Spi&>(until_end) : bench.spi(),
+                           recorder);
   trace::RecordingI2c ri2c(bench.i2c(), recorder);
   trace::RecordingGpio rgpio(bench.gpio(), recorder);
   trace::RecordingClock rclock(bench.clock(), recorder);
   Wiring w;
   w.bus = opt.bus;
-  auto drv = make_driver(w, rspi, ri2c, rclock);
+  w.poll_interval_us = opt.poll_interval_us;
+  // Polled: the sleeps between the polls latch the samples (latching_clock), recorded.
+  trace::RecordingClock rlclock(bench.latching_clock(), recorder);
+  hal::Clock& clock = w.poll_interval_us ? static_cast<hal::Clock&>(rlclock) : rclock;
+  auto drv = make_driver(w, rspi, ri2c, clock);
   drv->set_calibration(opt.calibration);
+  app::PolledDataReady poll(clock, w.poll_interval_us);
+  poll.add_mpu9250(w.int_line, *drv);
+  hal::Gpio& gpio = w.poll_interval_us ? static_cast<hal::Gpio&>(poll) : rgpio;
   try {
     if (!run_any(
-            opt.scalar, opt.filter, *drv, rgpio, rclock, w.int_line, [&] { bench.start(10000); },
+            opt.scalar, opt.filter, *drv, gpio, clock, w.int_line, [&] { bench.start(10000); },
             result, error)) {
       return false;
     }
@@ -148,6 +180,10 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
     dev.settings.emplace_back("addr", a);
   }
   dev.settings.emplace_back("int_line", std::to_string(w.int_line));
+  if (w.poll_interval_us) {
+    dev.settings.emplace_back("data_ready", "poll");
+    dev.settings.emplace_back("poll_interval_us", std::to_string(w.poll_interval_us));
+  }
   char who[8];
   std::snprintf(who, sizeof who, "0x%02x", static_cast<unsigned>(mp.who_am_i));
   dev.settings.emplace_back("who_am_i", who);
@@ -213,6 +249,17 @@ bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind sc
   }
   if (!num("int_line", dev->get("int_line", "0"), 0xFFFFFFFFul, x)) return false;
   w.int_line = static_cast<std::uint32_t>(x);
+  const std::string ready = dev->get("data_ready", "gpio");
+  if (ready == "poll") {
+    if (!num("poll_interval_us", dev->get("poll_interval_us"), 0xFFFFFFFFul, x) || x == 0) {
+      if (x == 0) error = source + ": device mpu9250: data_ready=poll needs poll_interval_us > 0";
+      return false;
+    }
+    w.poll_interval_us = static_cast<std::uint32_t>(x);
+  } else if (ready != "gpio") {
+    error = source + ": device mpu9250: data_ready=\"" + ready + "\" (gpio or poll)";
+    return false;
+  }
 
   mpu::Calibration cal;
   for (const auto& c : t.header.calibrations) {
@@ -227,8 +274,11 @@ bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind sc
   trace::Replay replay(t, source);
   auto drv = make_driver(w, replay.spi(), replay.i2c(), replay.clock());
   drv->set_calibration(cal);
+  app::PolledDataReady poll(replay.clock(), w.poll_interval_us);
+  poll.add_mpu9250(w.int_line, *drv);
+  hal::Gpio& gpio = w.poll_interval_us ? static_cast<hal::Gpio&>(poll) : replay.gpio();
   const bool ok = run_any(
-      scalar, filter, *drv, replay.gpio(), replay.clock(), w.int_line, [] {}, result, error);
+      scalar, filter, *drv, gpio, replay.clock(), w.int_line, [] {}, result, error);
   const std::string report = replay.finish_report();
   if (!report.empty()) {
     error = report;

@@ -33,6 +33,10 @@ struct NodeRecordOptions {
   bool calibrated = false;
   drivers::mpu9250::Calibration calibration{};
   std::string calibration_sensor;  ///< the calibration file's sensor id, for the header line
+  /// > 0: no INT line; data-ready polled from INT_STATUS every this many us
+  /// (app/polled_data_ready.hpp; the driver latches INT, Config::latch_int), recorded as
+  /// `data_ready=poll poll_interval_us=N` in the device line.
+  std::uint32_t poll_interval_us = 0;
 };
 
 struct NodeRunResult {
@@ -50,7 +54,8 @@ bool record_node(const ImuRecording& rec, const NodeRecordOptions& opt, trace::T
                  NodeRunResult& result, std::string& error);
 
 /// Replays a trace through the same driver and loop. The bus and wiring (spi cs / i2c address, INT
-/// line) come from the trace's `device mpu9250` header line, the driver's calibration from its
+/// line, and `data_ready=poll poll_interval_us=N` for a polled loop) come from the trace's
+/// `device mpu9250` header line, the driver's calibration from its
 /// `calibration mpu9250` line (none: the identity) unless `calibration` overrides it. False with
 /// `error` set when the replay diverged, ran past the end, or left records over (the message
 /// names the trace line), or the calibration line is malformed.

@@ -1,6 +1,5 @@
 // host-sim eval-broad: the orientation filters on every BROAD trial of a folder, with BROAD's error
 // measure; a table per trial and per group of trials.json, and the same as JSON.
-#include <dirent.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -15,6 +14,7 @@
 #include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "io/cli.hpp"
+#include "io/dir_list.hpp"
 #include "io/imu_recording.hpp"
 #include "io/json.hpp"
 #include "orient/broad_error.hpp"
@@ -176,17 +176,11 @@ int cmd_eval_broad(int argc, char** argv) {
 
   // Trials: every *.mat in DIR, sorted by name.
   std::vector<std::string> files;
-  if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d)) {
-      const std::string n = e->d_name;
-      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".mat") == 0) files.push_back(n);
-    }
-    closedir(d);
-  } else {
-    std::fprintf(stderr, "eval-broad: cannot open directory %s\n", dir.c_str());
+  std::string list_err;
+  if (!list_files(dir, ".mat", files, list_err)) {
+    std::fprintf(stderr, "eval-broad: %s\n", list_err.c_str());
     return 1;
   }
-  std::sort(files.begin(), files.end());
   if (files.empty()) {
     std::fprintf(stderr, "eval-broad: no .mat trials in %s\n", dir.c_str());
     return 1;

@@ -119,6 +119,7 @@ Status Mpu9250::init_mag() {
 Status Mpu9250::init() {
   initialised_ = false;
   have_last_motion_ = false;
+  ready_polled_ = false;
   identical_reads_ = 0;
   who_am_i_ = 0;
   mag_wia_ = 0;
@@ -129,11 +130,13 @@ Status Mpu9250::init() {
   if (who_am_i_ != kWhoAmIMpu9250 && who_am_i_ != kWhoAmIMpu9255) return Status::kWrongChip;
   if ((st = write_reg(reg::kPwrMgmt1, bits::kPwr1ClkAuto)) != Status::kOk) return st;
   if ((st = write_reg(reg::kPwrMgmt2, 0x00)) != Status::kOk) return st;
+  const std::uint8_t latch = config_.latch_int ? bits::kIntPinLatchIntEn : 0;
   if (spi_) {
     st = write_reg(reg::kUserCtrl, bits::kUserI2cMstEn | bits::kUserI2cIfDis);
+    if (st == Status::kOk && latch) st = write_reg(reg::kIntPinCfg, latch);
   } else {
     if ((st = write_reg(reg::kUserCtrl, 0x00)) != Status::kOk) return st;
-    st = write_reg(reg::kIntPinCfg, bits::kIntPinBypassEn);
+    st = write_reg(reg::kIntPinCfg, static_cast<std::uint8_t>(bits::kIntPinBypassEn | latch));
   }
   if (st != Status::kOk) return st;
   if (config_.use_magnetometer && (st = init_mag()) != Status::kOk) return st;
@@ -161,7 +164,7 @@ void Mpu9250::convert(const std::uint8_t* imu, const std::uint8_t* mag, Sample& 
   const float acc_scale = kStandardGravity_m_s2 / accel_lsb_per_g(config_.accel_range);
   const float gyr_scale = kDegToRad / gyro_lsb_per_dps(config_.gyro_range);
   out.flags = 0;
-  if (!(imu[0] & bits::kIntStatusRawDataRdy)) out.flags |= kSampleNotNew;
+  if (!(imu[0] & bits::kIntStatusRawDataRdy) && !ready_polled_) out.flags |= kSampleNotNew;
   for (int i = 0; i < 3; ++i) {
     out.raw_acc[i] = be16(imu + 1 + 2 * i);
     out.raw_gyr[i] = be16(imu + 9 + 2 * i);
@@ -199,6 +202,17 @@ void Mpu9250::convert(const std::uint8_t* imu, const std::uint8_t* mag, Sample& 
   out.mag_valid = true;
 }
 
+Status Mpu9250::poll_data_ready(bool& ready) {
+  ready = false;
+  if (!initialised_) return Status::kNotInitialised;
+  std::uint8_t status = 0;
+  const Status st = read_regs(reg::kIntStatus, &status, 1, true);
+  if (st != Status::kOk) return st;
+  if (status & bits::kIntStatusRawDataRdy) ready_polled_ = true;
+  ready = ready_polled_;
+  return Status::kOk;
+}
+
 Status Mpu9250::read(Sample& out) {
   if (!initialised_) return Status::kNotInitialised;
   std::uint8_t buf[kBurstBytes] = {};
@@ -212,6 +226,7 @@ Status Mpu9250::read(Sample& out) {
   }
   if (st != Status::kOk) return st;
   convert(buf, with_mag ? buf + kImuBurstBytes : nullptr, out);
+  ready_polled_ = false;
 
   // Stuck: the same accel and gyro bytes read after read.
   const std::uint8_t* motion_bytes[2] = {buf + 1, buf + 9};

@@ -39,6 +39,12 @@ Status status_from_libusb(int rc) {
 
 std::unique_ptr<LibusbTransport> LibusbTransport::open(std::uint16_t vid, std::uint16_t pid,
                                                        int interface, std::string& error) {
+  return open(vid, pid, std::string(), interface, error);
+}
+
+std::unique_ptr<LibusbTransport> LibusbTransport::open(std::uint16_t vid, std::uint16_t pid,
+                                                       const std::string& serial, int interface,
+                                                       std::string& error) {
   std::unique_ptr<LibusbTransport> t(new LibusbTransport());
   const std::string id = vid_pid(vid, pid);
   int rc = libusb_init(&t->ctx_);
@@ -47,9 +53,47 @@ std::unique_ptr<LibusbTransport> LibusbTransport::open(std::uint16_t vid, std::u
     error = "USB device " + id + ": libusb cannot start (" + libusb_strerror(rc) + ")";
     return nullptr;
   }
-  t->handle_ = libusb_open_device_with_vid_pid(t->ctx_, vid, pid);
+  // Every device with the VID:PID, opened to read its serial number (those that cannot be
+  // opened are listed as such).
+  libusb_device** list = nullptr;
+  const ssize_t n = libusb_get_device_list(t->ctx_, &list);
+  std::string serials;
+  int matches = 0;
+  for (ssize_t i = 0; i < n; ++i) {
+    libusb_device_descriptor d{};
+    if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != vid || d.idProduct != pid) {
+      continue;
+    }
+    libusb_device_handle* h = nullptr;
+    if (libusb_open(list[i], &h) != 0) {
+      serials += std::string(serials.empty() ? "" : ", ") + "(one that cannot be opened)";
+      continue;
+    }
+    unsigned char sn[128] = {};
+    const int len =
+        d.iSerialNumber ? libusb_get_string_descriptor_ascii(h, d.iSerialNumber, sn, sizeof sn) : 0;
+    const std::string s =
+        len > 0 ? std::string(reinterpret_cast<char*>(sn), static_cast<std::size_t>(len))
+                : std::string();
+    serials += std::string(serials.empty() ? "" : ", ") + (s.empty() ? "(no serial)" : s);
+    ++matches;
+    if ((serial.empty() || s == serial) && !t->handle_) {
+      t->handle_ = h;
+    } else {
+      libusb_close(h);
+    }
+  }
+  if (list) libusb_free_device_list(list, 1);
   if (!t->handle_) {
-    error = "USB device " + id + " not found (not plugged in, or no permission to open it)";
+    error = "USB device " + id +
+            (serial.empty() ? std::string(" not found") : " with serial " + serial + " not found") +
+            (serials.empty() ? " (not plugged in, or no permission to open it)"
+                             : " (found: " + serials + ")");
+    return nullptr;
+  }
+  if (serial.empty() && matches > 1) {
+    error = "USB device " + id + ": " + std::to_string(matches) +
+            " are plugged in, say which by its serial (" + serials + ")";
     return nullptr;
   }
   libusb_set_auto_detach_kernel_driver(t->handle_, 1);
@@ -101,15 +145,16 @@ std::uint8_t Cp2130Spi::clock_code(std::uint32_t clock_hz) {
   return code;
 }
 
-std::uint8_t Cp2130Spi::spi_word(std::uint32_t clock_hz) const {
-  const std::uint8_t cpol = (mode_ >> 1) & 1u, cpha = mode_ & 1u;
+std::uint8_t Cp2130Spi::spi_word(std::uint32_t clock_hz, std::uint8_t cs) const {
+  const std::uint8_t mode = mode_[cs <= 10 ? cs : 0];
+  const std::uint8_t cpol = (mode >> 1) & 1u, cpha = mode & 1u;
   return static_cast<std::uint8_t>((cpha << 5) | (cpol << 4) | 0x08u | clock_code(clock_hz));
 }
 
 Status Cp2130Spi::transfer(std::uint8_t cs, const std::uint8_t* tx, std::uint8_t* rx,
                            std::size_t len, std::uint32_t clock_hz) {
   if (cs > 10 || len == 0 || len > kMaxTransfer) return Status::kInvalidArg;
-  const std::uint8_t word = spi_word(clock_hz);
+  const std::uint8_t word = spi_word(clock_hz, cs);
   if (word_[cs] != word) {
     std::uint8_t d[2] = {cs, word};
     const int rc = t_.control(kVendorOut, kReqSetSpiWord, 0, 0, d, 2, kTimeoutMs);

@@ -130,6 +130,9 @@ class Dw1000 {
 
   /// Non-blocking: one pending event, or kNone when the IRQ line is low.
   Event poll();
+  /// The level the IRQ pin has: SYS_STATUS & the event mask init() set (one register read), for
+  /// a host with no IRQ wire (a USB bridge), where the line is this poll.
+  Error irq_pending(bool& pending);
   /// The last good frame (without FCS), valid after a kRxGood event until the next poll().
   const std::uint8_t* rx_frame() const { return rx_buf_; }
 

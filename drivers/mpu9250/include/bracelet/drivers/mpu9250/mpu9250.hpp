@@ -66,6 +66,10 @@ struct Config {
   /// This many consecutive reads with identical accel and gyro bytes count as stuck data
   /// (a live sensor's noise changes the low bits every sample). 0 disables the check.
   std::uint16_t stuck_after_reads = 25;
+  /// INT_PIN_CFG.LATCH_INT_EN: the INT pin held high until INT_STATUS is read, instead of a 50 us
+  /// pulse, so that a slow reader of the pin (a USB bridge's GPIO) cannot miss it. Off: the
+  /// driver's init traffic is as without the option (INT_PIN_CFG not written on SPI).
+  bool latch_int = false;
 };
 
 /// Calibration, applied in the accel/gyro frame after scaling (and after the mag axis remap):
@@ -162,6 +166,10 @@ class Mpu9250 {
   Status recover() { return init(); }
   /// Reads one sample (one burst per tick, see above).
   Status read(Sample& out);
+  /// Data-ready without an INT line: reads INT_STATUS (one register, sensor clock). Reading it
+  /// clears RAW_DATA_RDY, so a ready seen here is kept and the next read() does not flag its
+  /// sample stale (kSampleNotNew) for the cleared bit.
+  Status poll_data_ready(bool& ready);
 
   const Config& config() const { return config_; }
   void set_calibration(const Calibration& c) { cal_ = c; }
@@ -202,6 +210,7 @@ class Mpu9250 {
   std::uint8_t last_motion_[12] = {};
   std::uint16_t identical_reads_ = 0;
   bool have_last_motion_ = false;
+  bool ready_polled_ = false;  ///< poll_data_ready() consumed a RAW_DATA_RDY not read yet
 };
 
 }  // namespace bracelet::drivers::mpu9250

@@ -19,7 +19,7 @@ inline constexpr std::uint8_t kI2cMstCtrl = 0x24;    // [36] I2C_MST_CLK bits 3:
 inline constexpr std::uint8_t kI2cSlv0Addr = 0x25;   // [37] bit 7: read, bits 6:0 address
 inline constexpr std::uint8_t kI2cSlv0Reg = 0x26;    // [38]
 inline constexpr std::uint8_t kI2cSlv0Ctrl = 0x27;   // [39] EN bit 7, LENG bits 3:0
-inline constexpr std::uint8_t kIntPinCfg = 0x37;     // [55] BYPASS_EN bit 1
+inline constexpr std::uint8_t kIntPinCfg = 0x37;     // [55] BYPASS_EN bit 1, LATCH_INT_EN 5
 inline constexpr std::uint8_t kIntEnable = 0x38;     // [56] RAW_RDY_EN bit 0
 inline constexpr std::uint8_t kIntStatus = 0x3A;     // [58] RAW_DATA_RDY_INT bit 0, cleared on read
 inline constexpr std::uint8_t kAccelXoutH = 0x3B;    // [59] .. ACCEL_ZOUT_L [64], big endian
@@ -42,6 +42,7 @@ inline constexpr std::uint8_t kPwr1ClkAuto = 0x01;  // CLKSEL = 1: PLL when read
 inline constexpr std::uint8_t kUserI2cMstEn = 0x20;
 inline constexpr std::uint8_t kUserI2cIfDis = 0x10;
 inline constexpr std::uint8_t kIntPinBypassEn = 0x02;
+inline constexpr std::uint8_t kIntPinLatchIntEn = 0x20;  // INT pin held until INT_STATUS is read
 inline constexpr std::uint8_t kIntRawRdyEn = 0x01;
 inline constexpr std::uint8_t kIntStatusRawDataRdy = 0x01;
 inline constexpr std::uint8_t kSlvRead = 0x80;  // I2C_SLVx_ADDR bit 7

@@ -41,6 +41,12 @@ class LibusbTransport : public UsbTransport {
   /// it cannot be opened (permissions) or the interface cannot be claimed.
   static std::unique_ptr<LibusbTransport> open(std::uint16_t vid, std::uint16_t pid, int interface,
                                                std::string& error);
+  /// The same, choosing among the devices with this VID:PID the one whose serial number string
+  /// (iSerialNumber) is `serial`; an empty `serial` takes the only one, and is an error (listing
+  /// the serials found) when there are several.
+  static std::unique_ptr<LibusbTransport> open(std::uint16_t vid, std::uint16_t pid,
+                                               const std::string& serial, int interface,
+                                               std::string& error);
   ~LibusbTransport() override;
   LibusbTransport(const LibusbTransport&) = delete;
   LibusbTransport& operator=(const LibusbTransport&) = delete;
@@ -79,19 +85,26 @@ class Cp2130Spi : public Spi {
   static constexpr std::size_t kMaxTransfer = 4096;
   static constexpr unsigned kTimeoutMs = 500;
 
-  /// `spi_mode` 0..3 (CPOL = bit 1, CPHA = bit 0; the MPU-9250 takes mode 3 or 0).
-  explicit Cp2130Spi(UsbTransport& t, std::uint8_t spi_mode = 3) : t_(t), mode_(spi_mode & 3u) {}
+  /// `spi_mode` 0..3 (CPOL = bit 1, CPHA = bit 0; the MPU-9250 takes mode 3 or 0) for every
+  /// channel; set_mode() changes one.
+  explicit Cp2130Spi(UsbTransport& t, std::uint8_t spi_mode = 3) : t_(t) {
+    for (auto& m : mode_) m = static_cast<std::uint8_t>(spi_mode & 3u);
+  }
+  /// The SPI mode of channel `cs` (0..10), e.g. 0 for a DW1000 beside an MPU-9250 in mode 3.
+  void set_mode(std::uint8_t cs, std::uint8_t spi_mode) {
+    if (cs <= 10) mode_[cs] = static_cast<std::uint8_t>(spi_mode & 3u);
+  }
   Status transfer(std::uint8_t cs, const std::uint8_t* tx, std::uint8_t* rx, std::size_t len,
                   std::uint32_t clock_hz) override;
   /// SPI word byte for a clock: bits 2:0 the clock code, bit 3 push-pull chip select, bit 4 CPOL,
   /// bit 5 CPHA.
-  std::uint8_t spi_word(std::uint32_t clock_hz) const;
+  std::uint8_t spi_word(std::uint32_t clock_hz, std::uint8_t cs = 0) const;
   /// Clock code (0 = 12 MHz ... 7 = 93.75 kHz) of the fastest clock not above `clock_hz`.
   static std::uint8_t clock_code(std::uint32_t clock_hz);
 
  private:
   UsbTransport& t_;
-  std::uint8_t mode_;
+  std::uint8_t mode_[11];
   int active_cs_ = -1;
   int word_[11] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
 };
