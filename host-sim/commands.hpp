@@ -25,5 +25,6 @@ int cmd_calibrate_mag(int argc, char** argv);
 int cmd_calibrate_gyro(int argc, char** argv);
 int cmd_calibrate_acc(int argc, char** argv);
 int cmd_eval_mag_cal(int argc, char** argv);
+int cmd_monitor(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

@@ -54,6 +54,7 @@ const Command kCommands[] = {
     {"calibrate-gyro", cmd_calibrate_gyro, "calibrate-gyro RECORDING --out CAL.json [--sensor ID]"},
     {"calibrate-acc", cmd_calibrate_acc, "calibrate-acc RECORDING --out CAL.json [--sensor ID]"},
     {"eval-mag-cal", cmd_eval_mag_cal, "eval-mag-cal [DIR] [--json OUT.json]"},
+    {"monitor", cmd_monitor, "monitor PORT [--bind ADDR] [--seconds S] [--count N]"},
 };
 
 void print_usage(std::FILE* f) {

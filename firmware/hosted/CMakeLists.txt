@@ -3,7 +3,7 @@
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   return()
 endif()
-add_library(bracelet_hosted STATIC json.cpp calibration_file.cpp)
+add_library(bracelet_hosted STATIC json.cpp calibration_file.cpp record_json.cpp)
 add_library(bracelet::hosted ALIAS bracelet_hosted)
 target_include_directories(bracelet_hosted PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bracelet_hosted PUBLIC bracelet_app bracelet_mpu9250 PRIVATE bracelet_warnings)

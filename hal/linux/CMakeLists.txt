@@ -1,7 +1,12 @@
-# Linux SBC backends: spidev, i2c-dev, libgpiod (1.6 API, found with pkg-config), clock_gettime.
+# Linux SBC backends: spidev, i2c-dev, libgpiod (1.6 API, found with pkg-config), clock_gettime;
+# the UDP output link.
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
   return()
 endif()
+# The UDP output link needs nothing but the C library: built on every Linux.
+add_library(bracelet_hal_udp STATIC src/udp_link.cpp)
+target_include_directories(bracelet_hal_udp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(bracelet_hal_udp PUBLIC bracelet_hal PRIVATE bracelet_warnings)
 find_package(PkgConfig)
 if(PKG_CONFIG_FOUND)
   pkg_check_modules(LIBGPIOD IMPORTED_TARGET libgpiod)

@@ -6,17 +6,20 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "armnode/node_runner.hpp"
 #include "armnode/summary.hpp"
+#include "bracelet/hosted/record_json.hpp"
 #include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "fusion/run_fusion.hpp"
 #include "io/cli.hpp"
 #include "io/text_file.hpp"
+#include "live/stream.hpp"
 #include "sim/simulator.hpp"
 
 namespace bracelet::hostsim {
@@ -105,8 +108,12 @@ int cmd_run_recording(int argc, char** argv) {
       "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1\n"
       "  (names: host-sim/fusion/README.md, as eval-fusion --set).\n"
       "  --calibration CAL.json | UA.json,FA.json: each unit's IMU samples corrected with its\n"
-      "  calibration file before the virtual MPU-9250s (host-sim/calibration/README.md).\n";
+      "  calibration file before the virtual MPU-9250s (host-sim/calibration/README.md).\n"
+      "  --udp HOST:PORT [--udp-format json|binary] [--udp-unpaced]: the records also sent as the\n"
+      "  Linux program's live output, after the run, at their own pace "
+      "(host-sim/live/README.md).\n";
   std::string dir, out_dir, trace_out, best_label, calibration, calibration_note;
+  live::StreamOptions udp;
   NodeRunOptions opt;
   bool have_method = false;
   for (int i = 1; i < argc; ++i) {
@@ -129,6 +136,16 @@ int cmd_run_recording(int argc, char** argv) {
       trace_out = argv[++i];
     } else if (a == "--calibration" && i + 1 < argc) {
       calibration = argv[++i];
+    } else if (a == "--udp" && i + 1 < argc) {
+      if (!hosted::parse_host_port(argv[++i], udp.host, udp.port)) {
+        std::fprintf(stderr, "run-recording: --udp '%s' is not HOST:PORT\n", argv[i]);
+        return 2;
+      }
+    } else if (a == "--udp-format" && i + 1 < argc &&
+               (!std::strcmp(argv[i + 1], "json") || !std::strcmp(argv[i + 1], "binary"))) {
+      udp.binary = !std::strcmp(argv[++i], "binary");
+    } else if (a == "--udp-unpaced") {
+      udp.paced = false;
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
     } else if (a == "--orient-filter" && i + 1 < argc) {
@@ -188,6 +205,17 @@ int cmd_run_recording(int argc, char** argv) {
     }
     armnode::print_rmse_rows(rows);
     std::printf("summary: %s/summary.json\n", out_dir.c_str());
+  }
+  hal::linux_backend::UdpCounters sent;
+  if (udp.port && !live::stream_records(out.records, udp, sent, error)) {
+    std::fprintf(stderr, "run-recording: --udp: %s\n", error.c_str());
+    return 1;
+  }
+  if (udp.port) {
+    std::printf("udp %s:%u: %llu sent, %llu dropped, %llu refused\n", udp.host.c_str(),
+                static_cast<unsigned>(udp.port), static_cast<unsigned long long>(sent.sent),
+                static_cast<unsigned long long>(sent.dropped),
+                static_cast<unsigned long long>(sent.refused));
   }
   return 0;
 }
