@@ -10,6 +10,7 @@
 
 #include "bracelet/app/arm_node.hpp"
 #include "bracelet/app/best_settings.hpp"
+#include "bracelet/hosted/record_json.hpp"
 
 namespace bracelet::linux_node {
 
@@ -37,7 +38,140 @@ bool to_double(const std::string& v, double& out) {
   return *end == '\0' && std::isfinite(out);
 }
 
+// [bus], [calibration], output.udp and output.udp_format (the keys at the top of config.hpp).
+// False with `error` set (after `at`) for a bad value or an unknown key.
+bool parse_bus_calibration_udp(const std::string& section, const std::string& k,
+                               const std::string& v, const std::string& at, NodeConfig& c,
+                               std::string& error) {
+  const std::string key = section + "." + k;
+  unsigned long u = 0;
+  auto fail = [&](const std::string& what) {
+    error = at + "'" + v + "' " + what;
+    return false;
+  };
+  if (key == "bus.backend") {
+    if (v == "spidev") {
+      c.bus.backend = BusBackend::kSpidev;
+    } else if (v == "cp2130") {
+      c.bus.backend = BusBackend::kCp2130;
+    } else if (v == "mcp2221a") {
+      c.bus.backend = BusBackend::kMcp2221a;
+    } else {
+      return fail("is not spidev, cp2130 or mcp2221a");
+    }
+  } else if (key == "bus.usb_vid" || key == "bus.usb_pid") {
+    if (!to_ulong(v, 0xFFFF, u) || u == 0) return fail("is not a 16-bit USB id 0x0001-0xffff");
+    (key == "bus.usb_vid" ? c.bus.usb_vid : c.bus.usb_pid) = static_cast<std::uint16_t>(u);
+  } else if (key == "bus.usb_serial") {
+    c.bus.usb_serial = v;
+  } else if (key == "bus.data_ready") {
+    if (v == "gpio") {
+      c.bus.data_ready = DataReadyMode::kGpio;
+    } else if (v == "poll") {
+      c.bus.data_ready = DataReadyMode::kPoll;
+    } else {
+      return fail("is not gpio or poll");
+    }
+  } else if (key == "bus.poll_interval_us") {
+    if (!to_ulong(v, 10000, u) || u < 100) return fail("is not an interval 100..10000 us");
+    c.bus.poll_interval_us = static_cast<std::uint32_t>(u);
+  } else if (key == "bus.i2c_clock_hz") {
+    if (!to_ulong(v, 400000, u) || u < 50000) return fail("is not a clock 50000..400000 Hz");
+    c.bus.i2c_clock_hz = static_cast<std::uint32_t>(u);
+  } else if (key == "calibration.file") {
+    c.calibration.file = v;
+  } else if (key == "calibration.upper_arm" || key == "calibration.forearm") {
+    c.calibration.unit_file[key == "calibration.forearm" ? 1 : 0] = v;
+  } else if (key == "output.udp") {
+    if (!hosted::parse_host_port(v, c.udp.host, c.udp.port)) {
+      return fail("is not HOST:PORT (a host name or address and a port 1..65535)");
+    }
+  } else if (key == "output.udp_format") {
+    if (v == "json") {
+      c.udp.format = UdpFormat::kJson;
+    } else if (v == "binary") {
+      c.udp.format = UdpFormat::kBinary;
+    } else {
+      return fail("is not json or binary");
+    }
+  } else {
+    error = at + "unknown key";
+    return false;
+  }
+  return true;
+}
+
+// The checks of [bus], [calibration] and output.udp against the rest (after the loop's own).
+bool check_bus_calibration_udp(const NodeConfig& c, const std::set<std::string>& seen,
+                               const std::string& source, std::string& error) {
+  auto fail = [&](const std::string& what) {
+    error = source + ": " + what;
+    return false;
+  };
+  const bool usb = c.bus.backend != BusBackend::kSpidev;
+  const bool arm = c.loop == NodeLoop::kArm;
+  for (const char* k : {"bus.usb_vid", "bus.usb_pid", "bus.usb_serial"}) {
+    if (!usb && seen.count(k))
+      return fail(std::string(k) + ": needs bus.backend cp2130 or mcp2221a");
+  }
+  if (seen.count("bus.i2c_clock_hz") && c.bus.backend != BusBackend::kMcp2221a) {
+    return fail("bus.i2c_clock_hz: needs bus.backend = mcp2221a");
+  }
+  if (seen.count("bus.poll_interval_us") && c.bus.data_ready != DataReadyMode::kPoll) {
+    return fail("bus.poll_interval_us: needs bus.data_ready = poll");
+  }
+  if (c.bus.backend == BusBackend::kMcp2221a && (arm || c.imu_bus != ImuBus::kI2c)) {
+    return fail("bus.backend = mcp2221a: an I2C bridge carries the IMU loop with imu.bus = i2c");
+  }
+  if (c.bus.backend == BusBackend::kCp2130 && !arm && c.imu_bus != ImuBus::kSpi) {
+    return fail("bus.backend = cp2130: an SPI bridge needs imu.bus = spi");
+  }
+  // Keys of the devices a bridge replaces.
+  std::vector<std::string> unused;
+  if (c.bus.backend == BusBackend::kCp2130) {
+    unused = {"imu.spi_device", "upper_arm.mpu_spi_device", "upper_arm.dw_spi_device",
+              "forearm.mpu_spi_device", "forearm.dw_spi_device"};
+  } else if (c.bus.backend == BusBackend::kMcp2221a) {
+    unused = {"imu.i2c_device"};
+  }
+  if (c.bus.data_ready == DataReadyMode::kPoll) {
+    for (const char* k : {"gpio.imu_int", "upper_arm.mpu_int", "upper_arm.dw_irq",
+                          "forearm.mpu_int", "forearm.dw_irq"}) {
+      unused.emplace_back(k);
+    }
+  }
+  for (const std::string& k : unused) {
+    if (seen.count(k)) {
+      return fail(k + ": not used with bus.backend = " + to_string(c.bus.backend) +
+                  ", bus.data_ready = " + to_string(c.bus.data_ready));
+    }
+  }
+  if (arm && seen.count("calibration.file")) {
+    return fail("calibration.file: node.loop = arm takes calibration.upper_arm and .forearm");
+  }
+  if (!arm && (seen.count("calibration.upper_arm") || seen.count("calibration.forearm"))) {
+    return fail("calibration.upper_arm/forearm: node.loop = imu takes calibration.file");
+  }
+  if (arm && c.units == 1 && seen.count("calibration.forearm")) {
+    return fail("calibration.forearm: given with node.units = 1");
+  }
+  if (seen.count("output.udp_format") && !c.udp.enabled()) {
+    return fail("output.udp_format: needs output.udp");
+  }
+  if (!arm && c.udp.format == UdpFormat::kBinary) {
+    return fail("output.udp_format: binary is the arm loop's NodeRecord; the IMU loop sends json");
+  }
+  return true;
+}
+
 }  // namespace
+
+const char* to_string(BusBackend b) {
+  return b == BusBackend::kSpidev ? "spidev" : b == BusBackend::kCp2130 ? "cp2130" : "mcp2221a";
+}
+const char* to_string(DataReadyMode d) {
+  return d == DataReadyMode::kGpio ? "gpio" : "poll";
+}
 
 bool parse_config(const std::string& text, const std::string& source, NodeConfig& out,
                   std::string& error) {
@@ -61,11 +195,13 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
         return false;
       }
       section = trim(ln.substr(1, ln.size() - 2));
-      static const std::set<std::string> kSections = {
-          "imu", "gpio", "uwb", "anchors", "arm", "output", "node", "upper_arm", "forearm", "best"};
+      static const std::set<std::string> kSections = {"imu",     "gpio",   "uwb",  "anchors",
+                                                      "arm",     "output", "node", "upper_arm",
+                                                      "forearm", "best",   "bus",  "calibration"};
       if (!kSections.count(section)) {
         error = at("") + "unknown section [" + section +
-                "] (imu, gpio, uwb, anchors, arm, output, node, upper_arm, forearm, best)";
+                "] (imu, gpio, uwb, anchors, arm, output, node, upper_arm, forearm, best, bus, "
+                "calibration)";
         return false;
       }
       continue;
@@ -120,13 +256,17 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       return true;
     };
     const int unit_ix = section == "upper_arm" ? 0 : section == "forearm" ? 1 : -1;
-    if (section == "best") {
+    if (section == "bus" || section == "calibration" || key == "output.udp" ||
+        key == "output.udp_format") {
+      if (!parse_bus_calibration_udp(section, k, v, at(key), c, error)) return false;
+    } else if (section == "best") {
       if (!to_double(v, d)) {
         error = at(key) + "'" + v + "' is not a number";
         return false;
       }
       switch (app::set_best_param(c.best, k.c_str(), d)) {
         case app::BestSetStatus::kOk:
+          c.best_set.emplace_back(k, d);
           break;
         case app::BestSetStatus::kUnknownName:
           error = at(key) + "unknown parameter (known: " + app::kBestSettingNames + ")";
@@ -292,6 +432,12 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
     error = source + ": missing key " + key + " (" + why + ")";
     return false;
   };
+  if (!seen.count("bus.data_ready") && c.bus.backend != BusBackend::kSpidev) {
+    c.bus.data_ready = DataReadyMode::kPoll;  // a bridge has no interrupt wire
+  }
+  const bool spi_nodes = c.bus.backend == BusBackend::kSpidev;
+  const bool int_lines = c.bus.data_ready == DataReadyMode::kGpio;
+  if (!check_bus_calibration_udp(c, seen, source, error)) return false;
   if (c.loop == NodeLoop::kArm) {
     for (int i = 0; i < 2; ++i) {
       const char* sec = i == 0 ? "upper_arm" : "forearm";
@@ -306,6 +452,8 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
         continue;
       }
       for (const char* k : {"mpu_spi_device", "mpu_int", "dw_spi_device", "dw_irq"}) {
+        const bool node_key = k[3] == 's';  // *_spi_device
+        if ((node_key && !spi_nodes) || (!node_key && !int_lines)) continue;
         if (!seen.count(std::string(sec) + "." + k)) {
           return missing(std::string(sec) + "." + k, "needed by unit of node.loop = arm");
         }
@@ -314,7 +462,10 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
         uc.tag_address = i == 0 ? 0x0B01 : 0x0B02;
       }
     }
-    if (c.gpio_chip.empty()) return missing("gpio.chip", "the gpiochip of the units' lines");
+    if (c.gpio_chip.empty() &&
+        (int_lines || seen.count("upper_arm.dw_reset") || seen.count("forearm.dw_reset"))) {
+      return missing("gpio.chip", "the gpiochip of the units' lines");
+    }
     if (c.anchors.size() != 4) {
       error = source + ": anchors: " + std::to_string(c.anchors.size()) +
               " given, node.loop = arm ranges to exactly 4";
@@ -343,14 +494,19 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
     }
   }
   if (!seen.count("imu.bus")) return missing("imu.bus", "spi or i2c");
-  if (c.imu_bus == ImuBus::kSpi && c.imu_spi_device.empty()) {
+  if (c.imu_bus == ImuBus::kSpi && c.imu_spi_device.empty() && spi_nodes) {
     return missing("imu.spi_device", "needed with imu.bus = spi");
   }
-  if (c.imu_bus == ImuBus::kI2c && c.imu_i2c_device.empty()) {
+  if (c.imu_bus == ImuBus::kI2c && c.imu_i2c_device.empty() &&
+      c.bus.backend != BusBackend::kMcp2221a) {
     return missing("imu.i2c_device", "needed with imu.bus = i2c");
   }
-  if (c.gpio_chip.empty()) return missing("gpio.chip", "the gpiochip of the INT line");
-  if (!seen.count("gpio.imu_int")) return missing("gpio.imu_int", "the MPU-9250 INT line offset");
+  if (c.gpio_chip.empty() && (int_lines || c.has_uwb_reset)) {
+    return missing("gpio.chip", "the gpiochip of the INT line");
+  }
+  if (int_lines && !seen.count("gpio.imu_int")) {
+    return missing("gpio.imu_int", "the MPU-9250 INT line offset");
+  }
   if (!c.anchors.empty() && c.anchors.size() < 4) {
     error = source + ": anchors: " + std::to_string(c.anchors.size()) +
             " given, ranging needs 4 or more (or none for an IMU-only node)";

@@ -2,6 +2,8 @@
 
 #include <memory>
 
+#include "bracelet/hosted/record_json.hpp"
+
 namespace bracelet::linux_node {
 
 namespace mpu = drivers::mpu9250;
@@ -24,7 +26,7 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
   if (opt.after_init) opt.after_init();
   if (opt.out) std::fputs("t_s,qw,qx,qy,qz\n", opt.out);
   bool first = true;
-  std::uint64_t t0 = 0, ticks = 0;
+  std::uint64_t t0 = 0, ticks = 0, seq = 0;
   for (;;) {
     if (opt.stop && *opt.stop) {
       summary.stopped_by_request = true;
@@ -40,6 +42,13 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
     }
     if (r != app::TickResult::kSample) continue;
     ++summary.rows;
+    if (opt.udp) {
+      const auto& qn = node.q_nav_body();
+      const double q[4] = {static_cast<double>(qn(0)), static_cast<double>(qn(1)),
+                           static_cast<double>(qn(2)), static_cast<double>(qn(3))};
+      const std::string line = hosted::imu_record_json(seq++, ticks, node.t_us(), q);
+      opt.udp->write(reinterpret_cast<const std::uint8_t*>(line.data()), line.size());
+    }
     if (opt.out) {
       const auto& q = node.q_nav_body();
       std::fprintf(opt.out, "%.2f,%.9f,%.9f,%.9f,%.9f\n",
@@ -57,11 +66,15 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
 
 namespace {
 
-/// The loop's link: every record to the output file, binary or as a csv line.
+/// The loop's link: every record to the output file, binary or as a csv line, and to the live
+/// output (RunOptions::udp), binary or as a JSON line.
 class FileLink : public hal::Link {
  public:
-  FileLink(std::FILE* f, OutputFormat format) : f_(f), format_(format) {}
+  FileLink(std::FILE* f, OutputFormat format, hal::Link* udp = nullptr,
+           UdpFormat udp_format = UdpFormat::kJson)
+      : f_(f), format_(format), udp_(udp), udp_format_(udp_format) {}
   hal::Status write(const std::uint8_t* data, std::size_t len) override {
+    if (udp_) send_live(data, len);
     if (f_ == nullptr) return hal::Status::kOk;
     if (format_ == OutputFormat::kBinary) {
       return std::fwrite(data, 1, len, f_) == len ? hal::Status::kOk : hal::Status::kBusError;
@@ -75,8 +88,24 @@ class FileLink : public hal::Link {
   }
 
  private:
+  // The live copy: the record as it is (binary) or as a JSON line; never a fault of the loop.
+  void send_live(const std::uint8_t* data, std::size_t len) {
+    if (udp_format_ == UdpFormat::kBinary) {
+      udp_->write(data, len);
+      ++seq_;
+      return;
+    }
+    app::NodeRecord r;
+    if (app::decode_node_record(data, len, r) != app::RecordError::kOk) return;
+    const std::string j = hosted::node_record_json(r, seq_++);
+    udp_->write(reinterpret_cast<const std::uint8_t*>(j.data()), j.size());
+  }
+
   std::FILE* f_;
   OutputFormat format_;
+  hal::Link* udp_;
+  UdpFormat udp_format_;
+  std::uint64_t seq_ = 0;
   std::string line_;
 };
 
@@ -144,7 +173,7 @@ bool run_arm_node(const app::UnitHardware* units, int n_units, hal::Gpio& gpio, 
                   const app::ArmNodeParams<double>& params, OutputFormat format,
                   const RunOptions& opt, ArmRunSummary& summary, std::string& error) {
   summary = ArmRunSummary{};
-  FileLink link(opt.out, format);
+  FileLink link(opt.out, format, opt.udp, opt.udp_format);
   // ArmNode holds the filters of every method: too large for a thread's stack.
   auto node = std::make_unique<app::ArmNode<double>>(units, n_units, gpio, clock, &link, params);
   summary.init_ok = node->init(summary.failed_unit, summary.failed_radio);

@@ -25,7 +25,8 @@ TraceRecorder::~TraceRecorder() {
 }
 
 bool TraceRecorder::open(const std::string& path, const std::string& producer,
-                         const std::vector<std::string>& devices, std::string& error) {
+                         const std::vector<std::string>& devices, std::string& error,
+                         const std::vector<std::string>& calibrations) {
   f_ = std::fopen(path.c_str(), "w");
   if (!f_) {
     error = path + ": cannot create the trace (" + std::strerror(errno) + ")";
@@ -34,6 +35,7 @@ bool TraceRecorder::open(const std::string& path, const std::string& producer,
   path_ = path;
   std::string h = "bracelet-trace 1\nproducer " + producer + "\n";
   for (const auto& d : devices) h += "device " + d + "\n";
+  for (const auto& c : calibrations) h += "calibration " + c + "\n";
   h += "---\n";
   if (std::fputs(h.c_str(), f_) < 0) write_failed_ = true;
   return true;

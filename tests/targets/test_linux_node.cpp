@@ -115,7 +115,7 @@ TEST(LinuxConfig, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of(with_line(4, "bus = i2c")), "node.conf:4: imu.bus: given twice");
   EXPECT_EQ(error_of(with_line(6, "[gpoi]")),
             "node.conf:6: unknown section [gpoi] (imu, gpio, uwb, anchors, arm, output, node, "
-            "upper_arm, forearm, best)");
+            "upper_arm, forearm, best, bus, calibration)");
   EXPECT_EQ(error_of(with_line(7, "chip")), "node.conf:7: 'chip' is not 'key = value'");
   EXPECT_EQ(error_of(with_line(7, "chip =")), "node.conf:7: gpio.chip: no value");
   EXPECT_EQ(error_of(with_line(3, "bus = i2c")),

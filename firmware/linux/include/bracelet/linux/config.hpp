@@ -64,11 +64,43 @@
 //                               girdle = 1, mount = 1, acc_sigma = 0.4, elbow_sigma = 0.05
 //                               (app::kBestHumanSubject); switches take 0 or 1
 //                                                                         defaults ArmFusionParams'
+//
+// The bus, the calibration and the live output (firmware/linux/README.md has the wiring):
+//   [bus]
+//   backend = spidev            spidev (spidev and i2c-dev nodes, the keys above) | cp2130 (a
+//                               USB-to-SPI bridge: the SPI devices on its channels, the HAL's chip
+//                               selects: IMU loop channel 0; arm loop 0/1 the MPU-9250s, 2/3 the
+//                               DW1000s) | mcp2221a (a USB-to-I2C bridge: the IMU loop with
+//                               imu.bus = i2c)                                default spidev
+//   usb_vid = 0x10c4            the bridge's USB vendor id        default the chip's (CP2130
+//                               0x10c4, MCP2221A 0x04d8)
+//   usb_pid = 0x87a0            its product id                    default 0x87a0, 0x00dd
+//   usb_serial = 0001A1B2       its serial number string: which one of several; default the
+//                               only one plugged in
+//   data_ready = gpio           gpio (the INT/IRQ lines of [gpio] or the units) | poll (no wire:
+//                               the MPU-9250's INT_STATUS and the DW1000's SYS_STATUS read over
+//                               the bus, app/polled_data_ready.hpp)
+//                                             default gpio with spidev, poll with a USB bridge
+//   poll_interval_us = 1000     data_ready = poll: time between two status reads [us], 100..10000;
+//                               a sample is time-stamped up to this late          default 1000
+//   i2c_clock_hz = 400000       mcp2221a: the I2C clock [Hz], 50000..400000       default 400000
+//   [calibration]               calibration files (firmware/hosted/README.md), applied by the
+//                               driver; none: uncalibrated
+//   file = cal.json             node.loop = imu: the MPU-9250's
+//   upper_arm = ua.json         node.loop = arm: each unit's
+//   forearm = fa.json
+//   [output] (besides path and format)
+//   udp = 192.168.1.20:9750     also send every record to HOST:PORT over UDP, never blocking the
+//                               loop (a record the socket cannot take is dropped and counted)
+//   udp_format = json           json (one JSON object a line and datagram, fields in
+//                               firmware/linux/README.md, "v": 1) | binary (the NodeRecord)
+//                                                                                 default json
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bracelet/kernels/arm_fusion.hpp"
@@ -86,6 +118,37 @@ struct Anchor {
 
 enum class NodeLoop : std::uint8_t { kImu, kArm };
 enum class OutputFormat : std::uint8_t { kCsv, kBinary };
+enum class BusBackend : std::uint8_t { kSpidev, kCp2130, kMcp2221a };
+enum class DataReadyMode : std::uint8_t { kGpio, kPoll };
+enum class UdpFormat : std::uint8_t { kJson, kBinary };
+
+/// [bus] (keys above).
+struct BusConfig {
+  BusBackend backend = BusBackend::kSpidev;
+  std::uint16_t usb_vid = 0;  ///< 0: the bridge's own
+  std::uint16_t usb_pid = 0;  ///< 0: the bridge's own
+  std::string usb_serial;     ///< empty: the only one plugged in
+  DataReadyMode data_ready = DataReadyMode::kGpio;
+  std::uint32_t poll_interval_us = 1000;
+  std::uint32_t i2c_clock_hz = 400000;
+};
+
+/// [calibration]: file (IMU loop), per unit (arm loop); empty: none.
+struct CalibrationConfig {
+  std::string file;
+  std::string unit_file[2];  ///< upper arm, forearm
+};
+
+/// [output] udp, udp_format.
+struct UdpOutputConfig {
+  std::string host;
+  std::uint16_t port = 0;  ///< 0: no UDP output
+  UdpFormat format = UdpFormat::kJson;
+  bool enabled() const { return port != 0; }
+};
+
+const char* to_string(BusBackend b);
+const char* to_string(DataReadyMode d);
 
 /// One unit of the arm loop ([upper_arm] or [forearm]).
 struct UnitConfig {
@@ -135,8 +198,14 @@ struct NodeConfig {
   double forearm_length_m = 0.25;
   /// [best]: the best filter's parameters (set_best_param).
   kernels::ArmFusionParams<double> best{};
+  /// [best] as given, in order (format_config() writes them back).
+  std::vector<std::pair<std::string, double>> best_set;
 
   std::string output_path = "-";
+
+  BusConfig bus;
+  CalibrationConfig calibration;
+  UdpOutputConfig udp;
 };
 
 /// Parses `text`; `source` names it in messages. False with `error` set at the first problem.
@@ -144,5 +213,9 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
                   std::string& error);
 /// Reads and parses the file at `path`.
 bool load_config(const std::string& path, NodeConfig& out, std::string& error);
+
+/// The effective configuration as a configuration file: every key of the loop's sections with its
+/// value, defaults included (`bracelet --print-config`). parse_config() of it gives `c` again.
+std::string format_config(const NodeConfig& c);
 
 }  // namespace bracelet::linux_node

@@ -27,6 +27,10 @@ struct RunOptions {
   std::function<void()> after_init;                  ///< called once after a successful init
   /// The IMU loop's orientation filter (node.orient_filter).
   kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
+  /// Live output (output.udp): every record also goes here, as a JSON line (hosted/record_json.hpp)
+  /// or, arm loop only, the binary NodeRecord. nullptr: none. The link must not block.
+  hal::Link* udp = nullptr;
+  UdpFormat udp_format = UdpFormat::kJson;
 };
 
 struct RunSummary {

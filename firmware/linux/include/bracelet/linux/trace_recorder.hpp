@@ -25,9 +25,11 @@ class TraceRecorder {
   TraceRecorder& operator=(const TraceRecorder&) = delete;
 
   /// Creates `path` and writes the header: producer, the `device` lines given (without the
-  /// word "device"), `---`. False with `error` naming the path.
+  /// word "device"), the `calibration` lines given (without the word; hosted's
+  /// calibration_trace_text() after the device's name), `---`. False with `error` naming the path.
   bool open(const std::string& path, const std::string& producer,
-            const std::vector<std::string>& devices, std::string& error);
+            const std::vector<std::string>& devices, std::string& error,
+            const std::vector<std::string>& calibrations = {});
   bool is_open() const { return f_ != nullptr; }
   /// Writes `end N` and closes. False (with `error`) when a write failed at any time.
   bool close(std::string& error);
