@@ -54,11 +54,30 @@ add_custom_command(
   COMMAND ${BRACELET_PYTHON3} ${_pack} --node-config ${BRACELET_MCU_ARM_DIR} ${_cfg}
   DEPENDS ${BRACELET_MCU_ARM_DIR}/arm.json ${BRACELET_MCU_ARM_DIR}/anchors.csv ${_pack}
   COMMENT "Arm configuration and anchors of ${BRACELET_MCU_ARM_DIR} for the MCU image")
+# The units' calibration files compiled in (toolchain/calibration_header.py; none: the identity,
+# which leaves the embedded trace's host comparison as it is).
+set(BRACELET_MCU_CALIBRATION_UPPER_ARM "" CACHE FILEPATH
+    "Calibration file (firmware/hosted/README.md) of the upper arm's MPU-9250, compiled in")
+set(BRACELET_MCU_CALIBRATION_FOREARM "" CACHE FILEPATH
+    "Calibration file of the forearm's MPU-9250, compiled in")
+set(_cal ${CMAKE_CURRENT_BINARY_DIR}/gen/mcu_calibration.hpp)
+set(_cal_deps ${CMAKE_SOURCE_DIR}/toolchain/calibration_header.py)
+foreach(f ${BRACELET_MCU_CALIBRATION_UPPER_ARM} ${BRACELET_MCU_CALIBRATION_FOREARM})
+  list(APPEND _cal_deps ${f})
+endforeach()
+add_custom_command(
+  OUTPUT ${_cal}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/gen
+  COMMAND ${BRACELET_PYTHON3} ${CMAKE_SOURCE_DIR}/toolchain/calibration_header.py
+          --upper-arm "${BRACELET_MCU_CALIBRATION_UPPER_ARM}"
+          --forearm "${BRACELET_MCU_CALIBRATION_FOREARM}" ${_cal}
+  DEPENDS ${_cal_deps}
+  COMMENT "The MPU-9250 calibrations for the MCU image")
 enable_language(ASM)
 set_source_files_properties(${_asm} PROPERTIES OBJECT_DEPENDS ${_packed})
 
 set(_name bracelet-mcu-${_board}-${_scalar})
-set(_sources main.cpp ${_asm} ${_cfg})
+set(_sources main.cpp ${_asm} ${_cfg} ${_cal})
 if(_scalar STREQUAL "fixed")
   list(APPEND _sources arm_node_fixed.cpp)
 endif()

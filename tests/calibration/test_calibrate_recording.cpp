@@ -11,6 +11,7 @@
 #include "bracelet/hosted/calibration_file.hpp"
 #include "calibration/calibrate.hpp"
 #include "commands.hpp"
+#include "imu_node/node_run.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/broad_error.hpp"
 #include "orient/run_orientation.hpp"
@@ -154,6 +155,49 @@ TEST(CalibrateCommand, SectionsMergeIntoOneFileAndErrorsAreNamed) {
   EXPECT_EQ(run(cmd_calibrate_mag, {"calibrate-mag", mat, "--out", out, "--coverage", "1.5"}), 2);
   EXPECT_EQ(run(cmd_calibrate_mag, {"calibrate-mag", mat, "--out", out, "--bogus"}), 2);
   EXPECT_EQ(run(cmd_calibrate_mag, {"calibrate-mag", dir + "/missing.mat", "--out", out}), 1);
+}
+
+TEST(CalibrationInTraces, RecordBroadWritesTheLineAndReplayAppliesIt) {
+  ImuRecording rec = synth("tumble", "12", 6);
+  hosted::CalibrationFile cal;
+  std::string line, err;
+  cal.has_mag = true;
+  cal.mag.hard_iron_uT[0] = 12;
+  cal.mag.hard_iron_uT[1] = -30;
+  cal.mag.hard_iron_uT[2] = 7.5;
+  cal.mag.field_uT = 49;
+  cal.sensor = "unit-3";
+  NodeRecordOptions opt;
+  opt.calibrated = true;
+  opt.calibration = hosted::to_driver(cal);
+  opt.calibration_sensor = cal.sensor;
+  trace::Trace t;
+  NodeRunResult live;
+  ASSERT_TRUE(record_node(rec, opt, t, live, err)) << err;
+  ASSERT_EQ(t.header.calibrations.size(), 1u);
+  EXPECT_EQ(t.header.calibrations[0].name, "mpu9250");
+  EXPECT_EQ(t.header.calibrations[0].get("sensor"), "unit-3");
+  EXPECT_EQ(t.header.calibrations[0].get("mag_hard_iron_uT"), "12,-30,7.5");
+  trace::Trace back;
+  ASSERT_TRUE(trace::parse_trace(trace::format_trace(t), "c.trace", back, err)) << err;
+  // The replay applies the trace's calibration: the same orientations as the node had.
+  NodeRunResult replayed;
+  ASSERT_TRUE(replay_node(back, "c.trace", ScalarKind::kFloat, replayed, err)) << err;
+  EXPECT_EQ(replayed.q_nav_body, live.q_nav_body);
+  // --calibration overrides it: with the identity the magnetometer is off by the hard iron.
+  const drivers::mpu9250::Calibration identity;
+  NodeRunResult raw;
+  ASSERT_TRUE(replay_node(back, "c.trace", ScalarKind::kFloat, raw, err,
+                          kernels::OrientFilterKind::kMadgwick, &identity))
+      << err;
+  ASSERT_EQ(raw.q_nav_body.size(), live.q_nav_body.size());
+  EXPECT_NE(raw.q_nav_body, live.q_nav_body);
+  // A malformed line is named.
+  back.header.calibrations[0].settings.pop_back();
+  EXPECT_FALSE(replay_node(back, "c.trace", ScalarKind::kFloat, raw, err));
+  EXPECT_NE(err.find("c.trace: calibration mpu9250: calibration line without mag_soft_iron"),
+            std::string::npos)
+      << err;
 }
 
 }  // namespace
