@@ -4,6 +4,7 @@
 
 #include "bracelet/app/imu_unit.hpp"
 #include "bracelet/hosted/calibration_results.hpp"
+#include "bracelet/linux/node_runner.hpp"
 
 namespace bracelet::linux_node {
 
@@ -70,9 +71,7 @@ bool run_calibration(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock,
   app::ImuUnit unit(drv, gpio, clock, up);
   const mpu::Status st = unit.init();
   if (st != mpu::Status::kOk) {
-    error = std::string("MPU-9250 init failed: ") + mpu::to_string(st) + " (WHO_AM_I read " +
-            std::to_string(drv.who_am_i()) + ", bus status " +
-            hal::to_string(drv.last_bus_status()) + ")";
+    error = mpu_init_error(drv, st);
     return false;
   }
   // 4096 samples of three doubles: on the heap, not the stack.

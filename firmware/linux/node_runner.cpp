@@ -8,6 +8,12 @@ namespace bracelet::linux_node {
 
 namespace mpu = drivers::mpu9250;
 
+std::string mpu_init_error(const mpu::Mpu9250& drv, mpu::Status st) {
+  return std::string("MPU-9250 init failed: ") + mpu::to_string(st) + " (WHO_AM_I read " +
+         std::to_string(drv.who_am_i()) + ", bus status " + hal::to_string(drv.last_bus_status()) +
+         ")";
+}
+
 bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::uint32_t int_line,
                   const RunOptions& opt, RunSummary& summary, std::string& error) {
   summary = RunSummary{};
@@ -18,9 +24,7 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
   app::ImuNode<float> node(drv, gpio, clock, p, fp);
   summary.init_status = node.init();
   if (summary.init_status != mpu::Status::kOk) {
-    error = std::string("MPU-9250 init failed: ") + mpu::to_string(summary.init_status) +
-            " (WHO_AM_I read " + std::to_string(drv.who_am_i()) + ", bus status " +
-            hal::to_string(drv.last_bus_status()) + ")";
+    error = mpu_init_error(drv, summary.init_status);
     return false;
   }
   if (opt.after_init) opt.after_init();

@@ -40,6 +40,9 @@ struct RunSummary {
   bool stopped_by_request = false;  ///< the stop flag ended the loop
 };
 
+/// "MPU-9250 init failed: wrong-chip (WHO_AM_I read 112, bus status ok)": why init() gave `st`.
+std::string mpu_init_error(const drivers::mpu9250::Mpu9250& drv, drivers::mpu9250::Status st);
+
 /// False with `error` set when the driver could not init or writing the output failed.
 bool run_imu_node(drivers::mpu9250::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock,
                   std::uint32_t int_line, const RunOptions& opt, RunSummary& summary,
