@@ -177,6 +177,12 @@ TEST(LibusbTransport, NoDeviceGivesClearError) {
   auto m = LibusbTransport::open(Mcp2221I2c::kVid, Mcp2221I2c::kPid, Mcp2221I2c::kInterface, err);
   if (m) GTEST_SKIP() << "an MCP2221A is attached to this machine";
   EXPECT_NE(err.find("USB device 04d8:00dd"), std::string::npos) << err;
+  // By serial number: the one asked for is named.
+  auto s = LibusbTransport::open(Cp2130Spi::kVid, Cp2130Spi::kPid, "0042XYZ", Cp2130Spi::kInterface,
+                                 err);
+  EXPECT_FALSE(s);
+  EXPECT_NE(err.find("USB device 10c4:87a0 with serial 0042XYZ not found"), std::string::npos)
+      << err;
 }
 
 }  // namespace
