@@ -232,6 +232,17 @@ struct Outputs {
   }
 };
 
+/// After init: a warning when the calibration file `key` names holds another sensor's calibration.
+void warn_other_sensor(const mpu::Mpu9250& drv, const hosted::CalibrationFile& cal,
+                       const char* key) {
+  const std::string id = hosted::sensor_id_from_chip(drv.who_am_i(), drv.mag_asa_raw());
+  if (!cal.sensor.empty() && cal.sensor != id) {
+    std::fprintf(stderr,
+                 "bracelet: warning: %s is sensor %s's calibration, the MPU-9250 found is %s\n",
+                 key, cal.sensor.c_str(), id.c_str());
+  }
+}
+
 /// The IMU loop's device line for the trace.
 std::string imu_device_line(const NodeConfig& cfg) {
   char dev[200];
@@ -314,6 +325,14 @@ int run_arm(const NodeConfig& cfg, const std::string& config_path, const std::st
   Outputs o;
   if (!o.open(cfg, config_path, cfg.output_format == OutputFormat::kBinary, opt)) return 1;
   opt.max_ticks = max_ticks;
+  opt.after_init = [&] {
+    for (int u = 0; u < cfg.units; ++u) {
+      if (has_cal[u]) {
+        warn_other_sensor(*imu[u], cal[u],
+                          u == 0 ? "calibration.upper_arm" : "calibration.forearm");
+      }
+    }
+  };
   ArmRunSummary sum;
   const bool ok =
       run_arm_node(hw, cfg.units, h.gpio(), h.clock(), prm, cfg.output_format, opt, sum, err);
@@ -366,6 +385,9 @@ int run_imu(const NodeConfig& cfg, const std::string& config_path, const std::st
   if (!o.open(cfg, config_path, false, opt)) return 1;
   opt.max_ticks = max_ticks;
   opt.orient_filter = cfg.orient_filter;
+  opt.after_init = [&] {
+    if (cal) warn_other_sensor(drv, *cal, "calibration.file");
+  };
   RunSummary sum;
   const bool ok = run_imu_node(drv, h.gpio(), h.clock(), kImuIntLine, opt, sum, err);
   o.close();
@@ -575,6 +597,10 @@ int parse_args(int argc, char** argv, Args& a) {
   }
   if (a.calibrate != !a.out_path.empty()) {
     std::fprintf(stderr, "bracelet: --calibrate and --out CAL.json go together\n");
+    return 2;
+  }
+  if (!a.calibrate && (a.seconds > 0 || a.unit != 0)) {
+    std::fprintf(stderr, "bracelet: --seconds and --unit go with --calibrate\n");
     return 2;
   }
   return -1;
