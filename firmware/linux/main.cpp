@@ -81,6 +81,7 @@ struct Args {
   bool calibrate = false, check = false, print_config = false;
   app::CalibrationMode mode = app::CalibrationMode::kMag;
   int unit = 0;
+  bool unit_given = false;
   double seconds = 0.0;
 };
 
@@ -552,6 +553,7 @@ int parse_args(int argc, char** argv, Args& a) {
       } else if (s == "--unit") {
         if (!std::strcmp(v, "upper_arm") || !std::strcmp(v, "forearm")) {
           a.unit = std::strcmp(v, "forearm") == 0 ? 1 : 0;
+          a.unit_given = true;
         } else {
           std::fprintf(stderr, "bracelet: --unit '%s' is not upper_arm or forearm\n", v);
           return 2;
@@ -599,7 +601,7 @@ int parse_args(int argc, char** argv, Args& a) {
     std::fprintf(stderr, "bracelet: --calibrate and --out CAL.json go together\n");
     return 2;
   }
-  if (!a.calibrate && (a.seconds > 0 || a.unit != 0)) {
+  if (!a.calibrate && (a.seconds > 0 || a.unit_given)) {
     std::fprintf(stderr, "bracelet: --seconds and --unit go with --calibrate\n");
     return 2;
   }
