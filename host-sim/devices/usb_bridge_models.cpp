@@ -114,6 +114,13 @@ void Mcp2221Model::respond(const std::uint8_t* req) {
   r[0] = req[0];
   const std::size_t len = req[1] | (req[2] << 8);
   const std::uint8_t addr = req[3] >> 1;
+  const bool transfer = req[0] == Mcp2221I2c::kCmdWrite || req[0] == Mcp2221I2c::kCmdWriteNoStop ||
+                        req[0] == Mcp2221I2c::kCmdRead ||
+                        req[0] == Mcp2221I2c::kCmdReadRepeatedStart;
+  if (transfer && len > Mcp2221I2c::kMaxData) {
+    throw ModelError("mcp2221a: an I2C transfer of " + std::to_string(len) +
+                     " bytes in one report (60 at most)");
+  }
   switch (req[0]) {
     case Mcp2221I2c::kCmdStatus:
       if (req[2] == 0x10) {  // cancel the current transfer

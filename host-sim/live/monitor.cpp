@@ -41,6 +41,15 @@ void sequence(MonitorStats& s, std::uint64_t seq) {
   ++s.received;
 }
 
+// A whole number 0..2^53 (what a double holds exactly), else false.
+bool whole(const Json* v, std::uint64_t& out) {
+  if (!v || !v->is_number()) return false;
+  const double d = v->as_number();
+  if (!(d >= 0 && d <= 9007199254740992.0) || d != std::floor(d)) return false;
+  out = static_cast<std::uint64_t>(d);
+  return true;
+}
+
 bool numbers(const Json* a, double* out, std::size_t n) {
   if (!a || !a->is_array() || a->items().size() != n) return false;
   for (std::size_t i = 0; i < n; ++i) {
@@ -82,8 +91,9 @@ void take_datagram(const std::uint8_t* data, std::size_t len, MonitorStats& s) {
   if (!v || !v->is_number() || v->as_number() != hosted::kRecordJsonVersion) {
     return bad(s, "a JSON record without \"v\": " + std::to_string(hosted::kRecordJsonVersion));
   }
-  if (!kind || !kind->is_string() || !seq || !seq->is_number() || seq->as_number() < 0) {
-    return bad(s, "a JSON record without kind or seq");
+  std::uint64_t seq_n = 0;
+  if (!kind || !kind->is_string() || !whole(seq, seq_n)) {
+    return bad(s, "a JSON record without kind or a whole seq");
   }
   LatestUnit u[2];
   int units = 0;
@@ -104,15 +114,11 @@ void take_datagram(const std::uint8_t* data, std::size_t len, MonitorStats& s) {
     return bad(s, "a JSON record of kind \"" + kind->as_string() + "\"");
   }
   const std::uint64_t before = s.received;
-  sequence(s, static_cast<std::uint64_t>(seq->as_number()));
+  sequence(s, seq_n);
   if (s.received == before) return;
   s.kind = kind->as_string();
-  if (const Json* t = j.find("tick"); t && t->is_number()) {
-    s.last_tick = static_cast<std::uint64_t>(t->as_number());
-  }
-  if (const Json* t = j.find("t_us"); t && t->is_number()) {
-    s.last_t_us = static_cast<std::uint64_t>(t->as_number());
-  }
+  whole(j.find("tick"), s.last_tick);
+  whole(j.find("t_us"), s.last_t_us);
   s.units = units;
   for (int k = 0; k < 2; ++k) s.unit[k] = u[k];
 }

@@ -97,6 +97,9 @@ TEST(LiveUdp, JsonLinesArriveAndAreRead) {
   live::take_datagram(reinterpret_cast<const std::uint8_t*>(junk.data()), junk.size(), s);
   EXPECT_EQ(s.bad, 1u);
   EXPECT_NE(s.first_bad.find("without \"v\": 1"), std::string::npos) << s.first_bad;
+  const std::string huge = "{\"v\":1,\"kind\":\"imu\",\"seq\":1e30,\"q\":[1,0,0,0]}";
+  live::take_datagram(reinterpret_cast<const std::uint8_t*>(huge.data()), huge.size(), s);
+  EXPECT_EQ(s.bad, 2u);  // a seq no double holds exactly is refused, not cast
 }
 
 TEST(LiveUdp, AFullReceiverOrNoneNeverBlocksAndLossesAreCounted) {

@@ -237,6 +237,8 @@ TEST(UsbBridgeModels, WhatTheChipWouldRefuseThrows) {
   EXPECT_THROW(mcp.interrupt(0x03, report, 64, done, 100), devices::ModelError);  // no write first
   EXPECT_THROW(mcp.interrupt(0x83, report, 64, done, 100), devices::ModelError);  // no command
   EXPECT_THROW(mcp.interrupt(0x03, report, 10, done, 100), devices::ModelError);  // not 64 bytes
+  std::uint8_t big[64] = {0x90, 61, 0, 0x68 << 1};  // more than one report holds
+  EXPECT_THROW(mcp.interrupt(0x03, big, 64, done, 100), devices::ModelError);
 }
 
 }  // namespace
