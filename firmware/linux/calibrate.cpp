@@ -98,7 +98,14 @@ bool run_calibration(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock,
       last_report = t;
       print_progress(opt.progress, *session, static_cast<double>(t - t0) * 1e-6);
     }
-    if (session->enough()) break;
+    if (session->enough()) {
+      if (opt.progress) {
+        std::fprintf(opt.progress, "calibrate %s: enough after %.1f s%s\n",
+                     app::to_string(opt.mode), static_cast<double>(t - t0) * 1e-6,
+                     opt.mode == app::CalibrationMode::kMag ? " (the coverage is enough)" : "");
+      }
+      break;
+    }
     if (opt.max_seconds > 0 && static_cast<double>(t - t0) * 1e-6 >= opt.max_seconds) break;
   }
   if (opt.mode == app::CalibrationMode::kMag) session->refit();  // over every stored sample
