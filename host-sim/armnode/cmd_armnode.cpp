@@ -6,16 +6,20 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "armnode/node_runner.hpp"
 #include "armnode/summary.hpp"
+#include "bracelet/hosted/record_json.hpp"
+#include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "fusion/run_fusion.hpp"
 #include "io/cli.hpp"
 #include "io/text_file.hpp"
+#include "live/stream.hpp"
 #include "sim/simulator.hpp"
 
 namespace bracelet::hostsim {
@@ -106,8 +110,14 @@ int cmd_run_recording(int argc, char** argv) {
       "  --orient-filter: the segment orientation filter of imu_euler and imu_rk4, madgwick (the\n"
       "  paper's, default) or best (the project's OrientEskf in its place, per unit).\n"
       "  --best-set NAME=VALUE (repeatable): a parameter of the best filter, e.g. girdle=1\n"
-      "  (names: host-sim/fusion/README.md, as eval-fusion --set).\n";
-  std::string dir, out_dir, trace_out, best_label;
+      "  (names: host-sim/fusion/README.md, as eval-fusion --set).\n"
+      "  --calibration CAL.json | UA.json,FA.json: each unit's IMU samples corrected with its\n"
+      "  calibration file before the virtual MPU-9250s (host-sim/calibration/README.md).\n"
+      "  --udp HOST:PORT [--udp-format json|binary] [--udp-unpaced]: the records also sent as the\n"
+      "  Linux program's live output, after the run, at their own pace "
+      "(host-sim/live/README.md).\n";
+  std::string dir, out_dir, trace_out, best_label, calibration, calibration_note;
+  live::StreamOptions udp;
   NodeRunOptions opt;
   bool have_method = false;
   for (int i = 1; i < argc; ++i) {
@@ -128,6 +138,18 @@ int cmd_run_recording(int argc, char** argv) {
       out_dir = argv[++i];
     } else if (a == "--trace-out" && i + 1 < argc) {
       trace_out = argv[++i];
+    } else if (a == "--calibration" && i + 1 < argc) {
+      calibration = argv[++i];
+    } else if (a == "--udp" && i + 1 < argc) {
+      if (!hosted::parse_host_port(argv[++i], udp.host, udp.port)) {
+        std::fprintf(stderr, "run-recording: --udp '%s' is not HOST:PORT\n", argv[i]);
+        return 2;
+      }
+    } else if (a == "--udp-format" && i + 1 < argc &&
+               (!std::strcmp(argv[i + 1], "json") || !std::strcmp(argv[i + 1], "binary"))) {
+      udp.binary = !std::strcmp(argv[++i], "binary");
+    } else if (a == "--udp-unpaced") {
+      udp.paced = false;
     } else if (a == "--init-from-reference") {
       opt.init_from_reference = true;
     } else if (a == "--no-mount-calibration") {
@@ -154,7 +176,9 @@ int cmd_run_recording(int argc, char** argv) {
   }
   std::string error;
   Recording rec;
-  if (!read_recording(dir, rec, error)) {
+  if (!read_recording(dir, rec, error) ||
+      (!calibration.empty() &&
+       !apply_calibration_files(rec, calibration, calibration_note, error))) {
     std::fprintf(stderr, "run-recording: %s\n", error.c_str());
     return 1;
   }
@@ -167,6 +191,7 @@ int cmd_run_recording(int argc, char** argv) {
     std::fprintf(stderr, "run-recording: %s\n", error.c_str());
     return 1;
   }
+  if (!calibration_note.empty()) tr.header.notes.push_back(calibration_note);
   if (!make_dir(out_dir, error) ||
       !armnode::write_estimate_csv(out_dir + "/estimate.csv", out, error) ||
       (!trace_out.empty() && !trace::save_trace(trace_out, tr, error))) {
@@ -186,6 +211,17 @@ int cmd_run_recording(int argc, char** argv) {
     }
     armnode::print_rmse_rows(rows);
     std::printf("summary: %s/summary.json\n", out_dir.c_str());
+  }
+  hal::linux_backend::UdpCounters sent;
+  if (udp.port && !live::stream_records(out.records, udp, sent, error)) {
+    std::fprintf(stderr, "run-recording: --udp: %s\n", error.c_str());
+    return 1;
+  }
+  if (udp.port) {
+    std::printf("udp %s:%u: %llu sent, %llu dropped, %llu refused\n", udp.host.c_str(),
+                static_cast<unsigned>(udp.port), static_cast<unsigned long long>(sent.sent),
+                static_cast<unsigned long long>(sent.dropped),
+                static_cast<unsigned long long>(sent.refused));
   }
   return 0;
 }

@@ -27,6 +27,10 @@ struct RunOptions {
   std::function<void()> after_init;                  ///< called once after a successful init
   /// The IMU loop's orientation filter (node.orient_filter).
   kernels::OrientFilterKind orient_filter = kernels::OrientFilterKind::kMadgwick;
+  /// Live output (output.udp): every record also goes here, as a JSON line (hosted/record_json.hpp)
+  /// or, arm loop only, the binary NodeRecord. nullptr: none. The link must not block.
+  hal::Link* udp = nullptr;
+  UdpFormat udp_format = UdpFormat::kJson;
 };
 
 struct RunSummary {
@@ -35,6 +39,9 @@ struct RunSummary {
   std::uint64_t rows = 0;
   bool stopped_by_request = false;  ///< the stop flag ended the loop
 };
+
+/// "MPU-9250 init failed: wrong-chip (WHO_AM_I read 112, bus status ok)": why init() gave `st`.
+std::string mpu_init_error(const drivers::mpu9250::Mpu9250& drv, drivers::mpu9250::Status st);
 
 /// False with `error` set when the driver could not init or writing the output failed.
 bool run_imu_node(drivers::mpu9250::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock,
