@@ -21,5 +21,6 @@ int cmd_bundle_motions(int argc, char** argv);
 int cmd_run_bundle(int argc, char** argv);
 int cmd_eval_fusion(int argc, char** argv);
 int cmd_uwb_sim(int argc, char** argv);
+int cmd_view(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

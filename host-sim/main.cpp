@@ -49,6 +49,8 @@ const Command kCommands[] = {
     {"uwb-sim", cmd_uwb_sim,
      "uwb-sim [--rounds N] [--seed S] [--distance M] [--tag-ppm P] [--anchor-ppm P] [--noise M] "
      "[--loss P] [--nlos P] [--trace OUT.trace]"},
+    {"view", cmd_view,
+     "view OUTDIR --out VIEW.html [--recording DIR] [--method M | --estimate F] [--rate HZ]"},
 };
 
 void print_usage(std::FILE* f) {

@@ -29,6 +29,8 @@ void appendf(std::string& out, const char* fmt, ...) {
   if (n > 0) out.append(buf, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buf - 1));
 }
 
+}  // namespace
+
 std::string xml_escape(const std::string& s) {
   std::string r;
   for (char c : s) {
@@ -51,6 +53,8 @@ std::string xml_escape(const std::string& s) {
   }
   return r;
 }
+
+namespace {
 
 std::string colour_of(const PlotSeries& s, std::size_t index) {
   return s.colour.empty() ? kPalette[index % (sizeof kPalette / sizeof kPalette[0])] : s.colour;

@@ -8,6 +8,9 @@
 
 namespace bracelet::hostsim {
 
+/// `s` with &, <, > and " as entities: text for SVG and HTML (host-sim view's page title too).
+std::string xml_escape(const std::string& s);
+
 struct PlotSeries {
   std::string label;         ///< legend text, e.g. "reference", "imu_uwb_corrected"
   std::vector<double> x, y;  ///< same length; a non-finite x or y breaks the line (gap)
