@@ -5,7 +5,8 @@
 # 1. orientation on BROAD, 2. UWB on rcv_uwb (both kernel-level, on the real data in SHARED), 3. the
 # paper's experiment: the bundled node traces of motions 1-3 (host-sim/data) replayed through the
 # full node loop (firmware/app ArmNode) with every method -> BUILD/run/summary.json, CSVs and SVG
-# plots, 4. the tightly coupled `best` on held-out simulated seeds (kernel-level).
+# plots and a 3D view per motion (BUILD/run/motionN/view.html), 4. the tightly coupled `best` on
+# held-out simulated seeds (kernel-level).
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared/data}
@@ -40,6 +41,13 @@ echo "== 3. The paper's experiment: bundled node traces of motions 1-3 through t
 echo "   (two units, virtual MPU-9250 + DW1000 traffic replayed; initial pose from the reference as"
 echo "   the paper takes it from motion capture; Tables 1 and 3 of the paper have this shape)"
 "$hs" run-bundle host-sim/data --out "$out" --init-from-reference 2>/dev/null
+echo
+echo "-- 3D views of best against the reference (open build/run/motionN/view.html in a browser) --"
+for m in 1 2 3; do
+  [[ -f "$out/motion$m/best.csv" ]] || continue
+  "$hs" view "$out/motion$m" --method best --recording "host-sim/data/motion$m" \
+    --out "$out/motion$m/view.html" --title "motion $m: best against the reference" | sed -n 1p
+done
 
 echo
 echo "== 4. Arm fusion beyond the paper: best vs imu_rk4 vs uwb (held-out seeds 11-13) [cm] =="
