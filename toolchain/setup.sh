@@ -4,6 +4,7 @@
 #
 #   toolchain/setup.sh            host build, tests, host-sim (default)
 #   toolchain/setup.sh --targets  also the cross compilers and QEMU (aarch64, arm-none-eabi)
+#   toolchain/setup.sh --browser  also Chromium, for the viewer's browser test (tests/view)
 #
 # Needs root (or sudo) only when something is missing.
 set -euo pipefail
@@ -29,8 +30,11 @@ target_pkgs=(
   libgpiod-dev:arm64 libusb-1.0-0-dev:arm64 libmatio11:arm64 zlib1g-dev:arm64 liblzma-dev:arm64
 )
 
+browser_pkgs=(chromium)   # headless, for tests/view (no chromium-driver: the CLI suffices)
+
 pkgs=("${host_pkgs[@]}")
 if [[ "${1:-}" == "--targets" ]]; then pkgs+=("${target_pkgs[@]}"); fi
+if [[ "${1:-}" == "--browser" ]]; then pkgs+=("${browser_pkgs[@]}"); fi
 
 missing=()
 for p in "${pkgs[@]}"; do
