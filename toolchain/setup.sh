@@ -19,6 +19,7 @@ host_pkgs=(
   libusb-1.0-0-dev       # USB-to-SPI/I2C bridges
   zlib1g-dev             # gzip traces and CSVs (host-sim/io/text_file.hpp)
   liblzma-dev            # xz: the bundled node traces
+  pybind11-dev python3-dev python3-numpy   # the Python module (python/) and its tests
 )
 target_pkgs=(
   g++-aarch64-linux-gnu

@@ -71,6 +71,8 @@ Eigen::Vector4d to_d(const kernels::Quat<T>& q) {
   return Eigen::Vector4d(double(q(0)), double(q(1)), double(q(2)), double(q(3)));
 }
 
+}  // namespace
+
 // Applies "name=value,..." to OrientEskfParams<double>; false with `error` on a bad item.
 bool apply_best_params(const std::string& spec, kernels::OrientEskfParams<double>& p,
                        std::string& error) {
@@ -144,6 +146,8 @@ bool apply_best_params(const std::string& spec, kernels::OrientEskfParams<double
   }
   return true;
 }
+
+namespace {
 
 template <typename T>
 kernels::OrientEskfParams<T> best_params_as(const kernels::OrientEskfParams<double>& d) {

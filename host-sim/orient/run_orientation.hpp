@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "bracelet/kernels/orient_eskf.hpp"
 #include "io/imu_recording.hpp"
 
 namespace bracelet::hostsim {
@@ -37,6 +38,10 @@ struct OrientOptions {
 
 /// Checks a best_params string; false with `error` naming the bad item.
 bool check_best_params(const std::string& s, std::string& error);
+/// Applies a best_params string to `p` (the Python module's OrientEskf takes its settings so);
+/// false with `error` naming the bad item.
+bool apply_best_params(const std::string& s, kernels::OrientEskfParams<double>& p,
+                       std::string& error);
 
 struct OrientResult {
   std::vector<Eigen::Vector4d> q_nav_body;  ///< one per input sample
