@@ -54,3 +54,5 @@ if(BRACELET_BUILD_TESTS OR BRACELET_BUILD_BENCH)
   enable_testing()
   add_subdirectory(tests)
 endif()
+# Install rules, the CMake package and the Debian package (packaging/README.md).
+add_subdirectory(packaging)

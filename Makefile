@@ -8,6 +8,7 @@
 #   make targets  every target built and checked under QEMU (aarch64 host-sim, MCU images); footprint
 #   make footprint  flash, RAM, stack depth and heap check of the MCU images (after make targets)
 #   make format   clang-format every source file in place
+#   make deb      the Debian package of the node program (BUILD/deb/, packaging/README.md)
 
 BUILD      ?= build
 BUILD_SAN  ?= build-san
@@ -17,7 +18,7 @@ CMAKE_ARGS ?=
 SHARED     ?= ../shared/data
 
 .PHONY: all setup setup-targets configure build run test test-fast test-san bench cross format clean \
-        targets footprint
+        targets footprint deb
 
 all: build
 
@@ -66,6 +67,10 @@ targets: setup-targets
 
 footprint:
 	@bash toolchain/targets.sh footprint $(BUILD) $(JOBS)
+
+deb: build
+	@cd $(BUILD) && cpack -G DEB >/dev/null
+	@ls $(BUILD)/deb/*.deb
 
 format:
 	@git ls-files '*.cpp' '*.hpp' '*.h' '*.c' | xargs clang-format -i

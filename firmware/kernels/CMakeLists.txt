@@ -2,7 +2,8 @@
 # the scalar. No heap, no exceptions, no I/O.
 add_library(bracelet_kernels INTERFACE)
 add_library(bracelet::kernels ALIAS bracelet_kernels)
-target_include_directories(bracelet_kernels INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(bracelet_kernels INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                     $<INSTALL_INTERFACE:include>)
 target_link_libraries(bracelet_kernels INTERFACE Eigen3::Eigen)
 
 # Every kernel instantiated for double, float and fixed point, with Eigen forbidden to allocate
