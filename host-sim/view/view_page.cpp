@@ -139,7 +139,7 @@ std::string view_page_html(const ViewInput& in, const ViewFrames& f, const ViewR
   h += "<canvas id=\"bracelet-errors\" width=\"800\" height=\"180\"></canvas>\n";
   h += "<p id=\"bracelet-help\">Drag to turn the view, wheel to zoom, double-click to reset; space "
        "plays and pauses, the arrow keys step. The page URL's #t=SECONDS opens at that time, "
-       "#view=room (or arm) with that view, e.g. view.html#t=20&view=room.</p>\n";
+       "#view=room (or arm) with that view, #play=1 playing, e.g. view.html#t=20&view=room.</p>\n";
   h += "<pre id=\"bracelet-error-log\" hidden></pre>\n<pre id=\"bracelet-status\" hidden></pre>\n";
   h += "<script type=\"application/json\" id=\"bracelet-data\">";
   h += view_data_json(in, f, rmse, opt);

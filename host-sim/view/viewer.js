@@ -370,22 +370,27 @@
     playT = frame * D.dt_s;
     draw();
   }
-  function tick(ms) {
+  // Playback on a 20 ms timer (the frames are 25 Hz or slower), time from performance.now(): a
+  // timer also runs where animation frames do not (a hidden tab, a headless browser's virtual
+  // time).
+  var TICK_MS = 20;
+  function tick() {
     if (!playing) return;
-    if (lastMs) playT += (ms - lastMs) / 1000 * Number(speedEl.value);
+    var ms = window.performance.now();
+    playT += (ms - lastMs) / 1000 * Number(speedEl.value);
     lastMs = ms;
     var k = Math.floor(playT / D.dt_s + 1e-9);
     if (k >= N - 1) { frame = N - 1; setPlaying(false); draw(); return; }
     if (k !== frame) { frame = k; draw(); }
-    window.requestAnimationFrame(tick);
+    window.setTimeout(tick, TICK_MS);
   }
   function setPlaying(on) {
     playing = on;
     playBtn.textContent = on ? 'Pause' : 'Play';
     if (on) {
       if (frame >= N - 1) seek(0);
-      lastMs = 0;
-      window.requestAnimationFrame(tick);
+      lastMs = window.performance.now();
+      window.setTimeout(tick, TICK_MS);
     }
   }
   playBtn.addEventListener('click', function () { setPlaying(!playing); });
@@ -437,4 +442,5 @@
   layout();
   var m = /[#&]t=([0-9.]+)/.exec(window.location.hash);
   seek(m ? Math.round(Number(m[1]) / D.dt_s) : 0);
+  if (/[#&]play=1/.test(window.location.hash)) setPlaying(true);
 })();

@@ -1,9 +1,10 @@
 """`host-sim view` in a real browser: a page written from a run folder is loaded by headless
 Chromium (file://, no network), must log no console error, must report what it drew (its status
-block, read with --dump-dom in the run that takes the screenshot) and must show it: in a screenshot the canvas is not uniform, the
-anchors, the estimate's units, the shoulder and the reference ghost have their colours where the
-page says it drew them, and the error plot has its three axis colours. A page whose script is
-broken must fail the same checks. Exit 77 (skipped) without Chromium.
+block, read with --dump-dom in the run that takes the screenshot) and must show it: in a
+screenshot the canvas is not uniform, the anchors, the estimate's units, the shoulder and the
+reference ghost have their colours where the page says it drew them, and the error plot has its
+three axis colours; opened playing, its frame moves on. A page whose script is broken must fail
+the same checks. Exit 77 (skipped) without Chromium.
 Usage: test_view_browser.py HOST_SIM CHROMIUM WORK_DIR arm|tag"""
 import html
 import json
@@ -206,6 +207,17 @@ def near(c, hexcol, tol=10):
 check_view('#t=' + at, mode == 'tag')
 if mode == 'arm':
     check_view('#t=%s&view=room' % at, True)
+
+# Playing: opened with #play=1 the frame moves on with the browser's (virtual) time, at 1x
+# about 2 s in 2 s.
+dom, err = chromium_run('file://' + page + '#t=%s&play=1' % at, ['--dump-dom',
+                                                                  '--virtual-time-budget=2000'])
+st = status_of(dom)
+button = re.search(r'<button id="bracelet-play"[^>]*>(\w+)</button>', dom)
+check('playing from %s s: at %.2f s after 2 s of virtual time, the button says %s' %
+      (at, st['t_s'] if st else -1, button.group(1) if button else '?'),
+      st is not None and 1.0 < st['t_s'] - float(at) < 3.0 and button and
+      button.group(1) == 'Pause')
 
 # The same checks must catch a broken page: a syntax error in the script.
 broken = os.path.join(work, 'broken.html')
