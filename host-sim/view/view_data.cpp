@@ -224,8 +224,9 @@ ViewFrames make_frames(const ViewInput& in, const ViewOptions& opt) {
     f.est_a.push_back(e.a[j]);
     if (arm) f.est_b.push_back(e.b[j]);
     if (!arm) f.est_q.push_back(e.q[j]);
+    // The reference at that row's own time: the ghost and the error are of the same instant.
     Eigen::Vector3d ra = none, rb = none;
-    if (!interpolate_track(in.reference, t, opt.ref_max_gap_s, ra, rb)) ra = rb = none;
+    if (!interpolate_track(in.reference, e.t_s[j], opt.ref_max_gap_s, ra, rb)) ra = rb = none;
     f.ref_a.push_back(ra);
     if (arm) f.ref_b.push_back(rb);
   }

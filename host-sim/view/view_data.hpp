@@ -69,8 +69,8 @@ struct ViewOptions {
 struct ViewFrames {
   double t0_s = 0, dt_s = 0;
   std::size_t count = 0;
-  /// Per frame the estimate held from its last row at or before the frame time (NaN before its
-  /// first row), and the reference interpolated (NaN where there is none).
+  /// Per frame the estimate's last row at or before the frame time (held; NaN where that row has
+  /// no value), and the reference interpolated at that row's time (NaN where there is none).
   std::vector<Eigen::Vector3d> est_a, est_b, ref_a, ref_b;
   std::vector<Eigen::Vector4d> est_q;
 };

@@ -134,12 +134,12 @@ std::string view_page_html(const ViewInput& in, const ViewFrames& f, const ViewR
   for (const char* sp : {"0.25", "0.5", "1", "2", "4"})
     h += std::string("<option value=\"") + sp + "\"" + (std::string(sp) == "1" ? " selected" : "") +
          ">" + sp + "x</option>";
-  h += "</select></label><label>view <select id=\"bracelet-view\"><option value=\"arm\">arm"
+  h += "</select></label><label>view <select id=\"bracelet-view\"><option value=\"near\">near"
        "</option><option value=\"room\">room</option></select></label></div>\n";
   h += "<canvas id=\"bracelet-errors\" width=\"800\" height=\"180\"></canvas>\n";
   h += "<p id=\"bracelet-help\">Drag to turn the view, wheel to zoom, double-click to reset; space "
        "plays and pauses, the arrow keys step. The page URL's #t=SECONDS opens at that time, "
-       "#view=room (or arm) with that view, #play=1 playing, e.g. view.html#t=20&view=room.</p>\n";
+       "#view=room (or near) with that view, #play=1 playing, e.g. view.html#t=20&view=room.</p>\n";
   h += "<pre id=\"bracelet-error-log\" hidden></pre>\n<pre id=\"bracelet-status\" hidden></pre>\n";
   h += "<script type=\"application/json\" id=\"bracelet-data\">";
   h += view_data_json(in, f, rmse, opt);

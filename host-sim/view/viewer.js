@@ -65,8 +65,8 @@
     err.push(eu);
   }
 
-  // ---- scene bounds and camera: the whole room (anchors and paths) or, in arm mode, the arm
-  // (the paths and the shoulder), chosen with the view menu or #view=room|arm in the URL.
+  // ---- scene bounds and camera: the whole room (anchors and paths) or near (the paths and the
+  // shoulder), chosen with the view menu or #view=room|near in the URL.
   function Bounds() { this.lo = [Infinity, Infinity, Infinity]; this.hi = [-Infinity, -Infinity, -Infinity]; }
   Bounds.prototype.grow = function (p) {
     if (!p) return;
@@ -108,13 +108,14 @@
     return { centre: [(b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2, (b.lo[2] + b.hi[2]) / 2],
              radius: r, az: azHome, el: 0.35, dist: 2.6 * r };
   }
+  // The view menu: 'near' frames the arm (arm mode) or the path (tag mode), 'room' the anchors too.
   var viewEl = document.getElementById('bracelet-view');
-  var hv = /[#&]view=(room|arm)/.exec(window.location.hash);
-  viewEl.value = ARM ? (hv ? hv[1] : 'arm') : 'room';
-  if (!ARM) viewEl.disabled = true;
+  viewEl.options[0].textContent = ARM ? 'arm' : 'path';
+  var hv = /[#&]view=(room|near)/.exec(window.location.hash);
+  viewEl.value = hv ? hv[1] : ARM ? 'near' : 'room';
   var HOME, cam, centre, radius;
   function resetCamera() {
-    HOME = home(viewEl.value === 'arm' ? focus : room);
+    HOME = home(viewEl.value === 'near' ? focus : room);
     centre = HOME.centre;
     radius = HOME.radius;
     cam = { az: HOME.az, el: HOME.el, dist: HOME.dist };

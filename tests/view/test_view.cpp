@@ -137,9 +137,10 @@ TEST_F(ViewFiles, FramesHoldTheEstimateAndInterpolateTheReference) {
   ASSERT_EQ(f.count, 5u);
   EXPECT_DOUBLE_EQ(f.t0_s, 100.0);
   EXPECT_DOUBLE_EQ(f.dt_s, 0.25);
-  // 0.25 s: the estimate's row at 0.2 s held; the reference interpolated.
+  // 0.25 s: the estimate's row at 0.2 s held, the reference interpolated at 0.2 s (the same
+  // instant), not at the frame's 0.25 s.
   EXPECT_NEAR(f.est_a[1](0), 0.2, 1e-12);
-  EXPECT_NEAR(f.ref_a[1](0), 0.25, 1e-12);
+  EXPECT_NEAR(f.ref_a[1](0), 0.2, 1e-12);
   EXPECT_NEAR(f.est_a[4](1), 2.0, 1e-12);
 
   opt.rate_hz = 100;
