@@ -1,9 +1,10 @@
 """Runs every ```sh block of the "Examples" section of python/README.md, as written, from the
 repository root; only `build/` is replaced by this build's folder and the interpreter CMake
-found comes first on PATH (as `python3`). A block that reads ../shared/data is skipped when that
-folder is absent. Usage: test_readme.py README SOURCE_DIR BUILD_DIR PYTHON"""
+found comes first on PATH (as `python3`); TMPDIR is a folder of this test's. A block that reads
+../shared/data is skipped when that folder is absent. Usage: test_readme.py README SOURCE_DIR BUILD_DIR PYTHON"""
 import os
 import re
+import shutil
 import subprocess
 import sys
 
@@ -17,6 +18,11 @@ if not blocks:
     sys.exit(1)
 env = dict(os.environ)
 env['PATH'] = os.path.dirname(python) + os.pathsep + env['PATH']
+# The examples' temporary folders (mktemp) go under this test's own folder, removed first.
+tmp = os.path.join(build, 'tests', 'python', 'readme-tmp')
+shutil.rmtree(tmp, ignore_errors=True)
+os.makedirs(tmp)
+env['TMPDIR'] = tmp
 failed = 0
 for i, block in enumerate(blocks, 1):
     if '../shared/data' in block and not os.path.isdir(shared):
