@@ -9,11 +9,15 @@ endif()
 
 set(_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PYTHONDONTWRITEBYTECODE=1")
 if(BRACELET_SANITIZE)
-  # The module carries the sanitizers' runtime; the interpreter does not: preload it. Python's
-  # own allocations at exit are not the project's leaks.
+  # The module carries the sanitizers' runtime; the interpreter does not: preload it, with
+  # libstdc++ (loaded only with the module otherwise, too late for ASan to intercept its
+  # __cxa_throw: the first exception then aborts). Python's own allocations at exit are not the
+  # project's leaks.
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
                   OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
-  list(APPEND _env "LD_PRELOAD=${_asan}"
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                  OUTPUT_VARIABLE _stdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND _env "LD_PRELOAD=${_asan}:${_stdcxx}"
        "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
        "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
