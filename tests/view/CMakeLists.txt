@@ -16,3 +16,12 @@ if(BRACELET_VIEW_PYTHON3)
 else()
   message(STATUS "tests/view: no python3: the browser test is not run")
 endif()
+
+# The command line's refusals name the option or the file.
+add_test(NAME view.cli_bad_rate COMMAND host-sim view out --out v.html --rate 0)
+set_tests_properties(view.cli_bad_rate PROPERTIES
+                     PASS_REGULAR_EXPRESSION "view: --rate '0': not a number in \\(0, 1000\\] Hz")
+add_test(NAME view.cli_missing_estimate
+         COMMAND host-sim view ${CMAKE_CURRENT_BINARY_DIR}/nothere --out v.html)
+set_tests_properties(view.cli_missing_estimate PROPERTIES
+                     PASS_REGULAR_EXPRESSION "view: .*/nothere/estimate.csv: cannot open")
