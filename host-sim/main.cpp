@@ -55,6 +55,8 @@ const Command kCommands[] = {
     {"calibrate-acc", cmd_calibrate_acc, "calibrate-acc RECORDING --out CAL.json [--sensor ID]"},
     {"eval-mag-cal", cmd_eval_mag_cal, "eval-mag-cal [DIR] [--json OUT.json]"},
     {"monitor", cmd_monitor, "monitor PORT [--bind ADDR] [--seconds S] [--count N]"},
+    {"view", cmd_view,
+     "view OUTDIR --out VIEW.html [--recording DIR] [--method M | --estimate F] [--rate HZ]"},
 };
 
 void print_usage(std::FILE* f) {

@@ -4,6 +4,7 @@
 #
 #   toolchain/setup.sh            host build, tests, host-sim (default)
 #   toolchain/setup.sh --targets  also the cross compilers and QEMU (aarch64, arm-none-eabi)
+#   toolchain/setup.sh --browser  also Chromium, for the viewer's browser test (tests/view)
 #
 # Needs root (or sudo) only when something is missing.
 set -euo pipefail
@@ -18,6 +19,7 @@ host_pkgs=(
   libusb-1.0-0-dev       # USB-to-SPI/I2C bridges
   zlib1g-dev             # gzip traces and CSVs (host-sim/io/text_file.hpp)
   liblzma-dev            # xz: the bundled node traces
+  pybind11-dev python3-dev python3-numpy   # the Python module (python/) and its tests
 )
 target_pkgs=(
   g++-aarch64-linux-gnu
@@ -29,8 +31,11 @@ target_pkgs=(
   libgpiod-dev:arm64 libusb-1.0-0-dev:arm64 libmatio11:arm64 zlib1g-dev:arm64 liblzma-dev:arm64
 )
 
+browser_pkgs=(chromium)   # headless, for tests/view (no chromium-driver: the CLI suffices)
+
 pkgs=("${host_pkgs[@]}")
 if [[ "${1:-}" == "--targets" ]]; then pkgs+=("${target_pkgs[@]}"); fi
+if [[ "${1:-}" == "--browser" ]]; then pkgs+=("${browser_pkgs[@]}"); fi
 
 missing=()
 for p in "${pkgs[@]}"; do
