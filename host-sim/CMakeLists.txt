@@ -2,12 +2,10 @@
 # Each subfolder adds its sources with target_sources(bracelet_hostsim PRIVATE ...).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
-find_package(ZLIB REQUIRED)
-pkg_check_modules(LZMA REQUIRED IMPORTED_TARGET liblzma)
 
 add_library(bracelet_hostsim STATIC)
 target_include_directories(bracelet_hostsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(bracelet_hostsim PUBLIC bracelet_kernels bracelet_hal PkgConfig::MATIO ZLIB::ZLIB PkgConfig::LZMA
+target_link_libraries(bracelet_hostsim PUBLIC bracelet_kernels bracelet_hal PkgConfig::MATIO
                       PRIVATE bracelet_warnings)
 
 # Every subfolder with a CMakeLists.txt adds its sources (io, orient, trace, devices, uwb, sim, ...).

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Packs a bus-traffic trace (text format v1, host-sim/trace/TRACE_FORMAT.md; .xz or .gz read
+"""Packs a bus-traffic trace (text format v1, hal/replay/TRACE_FORMAT.md; .xz or .gz read
 transparently) into the compact binary form the MCU replay backend reads
 (hal/mcu/include/bracelet/hal/mcu/packed_replay.hpp, format BTP1), and cuts arm node traces.
 

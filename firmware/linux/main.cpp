@@ -40,7 +40,7 @@ extern "C" void on_signal(int) {
 const char kUsage[] =
     "usage: bracelet --config FILE [--record TRACE] [--max-ticks N]\n"
     "  --config     the node's configuration (bracelet/linux/config.hpp documents the keys)\n"
-    "  --record     write every HAL call to TRACE (host-sim/trace/TRACE_FORMAT.md)\n"
+    "  --record     write every HAL call to TRACE (hal/replay/TRACE_FORMAT.md)\n"
     "  --max-ticks  stop after N ticks (default: until SIGINT/SIGTERM)\n";
 
 // HAL line indices of this program's GPIO backend.

@@ -26,7 +26,7 @@ const char kRecordHelp[] =
     "Brings TRIAL (a BROAD .mat or an IMU CSV) to 100 Hz (host-sim resample: linear "
     "interpolation),\n"
     "feeds it through the virtual MPU-9250 + AK8963 with the node's driver and IMU loop running,\n"
-    "and writes every HAL call as a trace (host-sim/trace/TRACE_FORMAT.md).\n"
+    "and writes every HAL call as a trace (hal/replay/TRACE_FORMAT.md).\n"
     "  --bus      how the MPU-9250 is wired, default spi\n"
     "  --start    first second of the trial to use, default 0\n"
     "  --seconds  length of the piece to use, default: all\n"

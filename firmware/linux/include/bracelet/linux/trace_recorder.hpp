@@ -1,5 +1,5 @@
 // `bracelet --record TRACE`: wrappers around the node's HAL that pass every call through and write
-// it as a bus-traffic trace, text format version 1 (host-sim/trace/TRACE_FORMAT.md), so that
+// it as a bus-traffic trace, text format version 1 (hal/replay/TRACE_FORMAT.md), so that
 // `host-sim replay TRACE` runs the same loop on a PC. The firmware may not include host-sim, so
 // this is its own small writer of that format; tests/targets parse and replay its output with
 // host-sim's reader. Lines are flushed in blocks; close() writes the `end N` line. A recording the

@@ -1,5 +1,5 @@
 // Replay HAL for the MCU: serves a packed trace (format BTP1, below) back to the firmware, as
-// host-sim's trace::Replay does with the text trace (host-sim/trace/TRACE_FORMAT.md), without heap,
+// hal/replay's Replay does with the text trace (hal/replay/TRACE_FORMAT.md), without heap,
 // exceptions or I/O. Every call must match the next record (kind, chip select or address or line,
 // SPI clock, every byte written, read length, edge and timeout, sleep duration); reads get the
 // recorded bytes and status. The first call that does not match stops the replay: it and every

@@ -1,7 +1,8 @@
 // Trace text writer and parser (format: TRACE_FORMAT.md).
-#include "trace/trace.hpp"
+#include "bracelet/hal/replay/trace.hpp"
 
-#include "io/text_file.hpp"
+#include "bracelet/hal/text/number.hpp"
+#include "bracelet/hal/text/text_file.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -11,7 +12,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace bracelet::hostsim::trace {
+namespace bracelet::hal::replay {
 
 namespace {
 
@@ -71,16 +72,7 @@ std::vector<std::string> split_ws(const std::string& line) {
 }
 
 bool parse_u64(const std::string& s, std::uint64_t& v) {
-  if (s.empty() || s.size() > 20) return false;
-  for (char c : s) {
-    if (c < '0' || c > '9') return false;
-  }
-  errno = 0;
-  char* end = nullptr;
-  const unsigned long long x = std::strtoull(s.c_str(), &end, 10);
-  if (errno != 0 || end != s.c_str() + s.size()) return false;
-  v = static_cast<std::uint64_t>(x);
-  return true;
+  return text::parse_u64(s.c_str(), v);
 }
 
 bool parse_u32(const std::string& s, std::uint32_t& v) {
@@ -448,12 +440,12 @@ bool parse_trace(const std::string& text, const std::string& source, Trace& out,
 
 bool load_trace(const std::string& path, Trace& out, std::string& error) {
   std::string text;
-  if (!read_text_file(path, text, error)) return false;
+  if (!text::read_text_file(path, text, error)) return false;
   return parse_trace(text, path, out, error);
 }
 
 bool save_trace(const std::string& path, const Trace& t, std::string& error) {
-  return write_text_file(path, format_trace(t), error);
+  return text::write_text_file(path, format_trace(t), error);
 }
 
-}  // namespace bracelet::hostsim::trace
+}  // namespace bracelet::hal::replay

@@ -1,10 +1,10 @@
-#include "trace/replay.hpp"
+#include "bracelet/hal/replay/replay.hpp"
 
 #include <algorithm>
 #include <sstream>
 #include <utility>
 
-namespace bracelet::hostsim::trace {
+namespace bracelet::hal::replay {
 
 namespace {
 
@@ -198,4 +198,4 @@ void Replay::ClockPort::sleep_us(std::uint32_t us) {
   r_.take(got);
 }
 
-}  // namespace bracelet::hostsim::trace
+}  // namespace bracelet::hal::replay
