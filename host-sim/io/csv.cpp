@@ -1,10 +1,8 @@
 #include "io/csv.hpp"
 
+#include "io/cli.hpp"
 #include "io/text_file.hpp"
 
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
 #include <limits>
 
 namespace bracelet::hostsim {
@@ -30,21 +28,39 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 }
 
 bool CsvReader::open(const std::string& path, std::string& error) {
-  path_ = path;
-  line_ = 0;
   std::string text;
   if (!read_text_file(path, text, error)) return false;
+  return open_text(std::move(text), path, error);
+}
+
+bool CsvReader::open_text(std::string text, const std::string& name, std::string& error) {
+  path_ = name;
+  line_ = 0;
+  header_.clear();
+  error.clear();
   in_.clear();
   in_.str(std::move(text));
   std::string l;
-  while (std::getline(in_, l)) {
-    ++line_;
+  while (next_line(l, error)) {
     if (l.find_first_not_of(" \t\r") == std::string::npos) continue;
     header_ = split_csv_line(l);
     return true;
   }
-  error = path + ": empty file (no header line)";
+  if (error.empty()) error = name + ": empty file (no header line)";
   return false;
+}
+
+bool CsvReader::next_line(std::string& l, std::string& error) {
+  if (!std::getline(in_, l)) return false;
+  ++line_;
+  if (l.size() > kMaxCsvLineBytes) {
+    error = path_ + ":" + std::to_string(line_) + ": line longer than " +
+            std::to_string(kMaxCsvLineBytes) + " bytes";
+    l.clear();
+    in_.setstate(std::ios::eofbit);
+    return false;
+  }
+  return true;
 }
 
 int CsvReader::column(const std::string& name) const {
@@ -56,8 +72,7 @@ int CsvReader::column(const std::string& name) const {
 bool CsvReader::next_fields(std::vector<std::string>& fields, std::string& error) {
   error.clear();
   std::string l;
-  while (std::getline(in_, l)) {
-    ++line_;
+  while (next_line(l, error)) {
     if (l.find_first_not_of(" \t\r") == std::string::npos) continue;
     fields = split_csv_line(l);
     if (fields.size() < header_.size()) {
@@ -67,7 +82,7 @@ bool CsvReader::next_fields(std::vector<std::string>& fields, std::string& error
     }
     return true;
   }
-  if (in_.bad()) error = path_ + ": read error";
+  if (error.empty() && in_.bad()) error = path_ + ": read error";
   return false;
 }
 
@@ -81,12 +96,9 @@ bool CsvReader::next(std::vector<double>& row, std::string& error) {
       row[i] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
-    char* end = nullptr;
-    errno = 0;
-    row[i] = std::strtod(s.c_str(), &end);
-    if (end == s.c_str() || *end != '\0') {
+    if (!parse_number(s.c_str(), row[i])) {
       error = path_ + ":" + std::to_string(line_) + ": column '" +
-              (i < header_.size() ? header_[i] : std::to_string(i + 1)) + "': '" + s +
+              (i < header_.size() ? header_[i] : std::to_string(i + 1)) + "': '" + s.substr(0, 40) +
               "' is not a number";
       return false;
     }

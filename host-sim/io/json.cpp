@@ -1,10 +1,12 @@
 #include "io/json.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
+#include <string>
+
+#include "io/cli.hpp"
+#include "io/text_file.hpp"
 
 namespace bracelet::hostsim {
 
@@ -150,6 +152,47 @@ std::string Json::dump(int indent) const {
 }
 
 namespace {
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
+
+// The end of the JSON number at t[i], or npos when the text there is not one (or runs on into
+// letters, digits or a point, as "0x10", "01" and "1.5.2" do).
+std::size_t number_end(const std::string& t, std::size_t i) {
+  std::size_t j = i;
+  auto digits = [&] {
+    const std::size_t from = j;
+    while (j < t.size() && is_digit(t[j])) ++j;
+    return j > from;
+  };
+  if (j < t.size() && t[j] == '-') ++j;
+  if (j < t.size() && t[j] == '0') {
+    ++j;
+  } else if (!digits()) {
+    return std::string::npos;
+  }
+  if (j < t.size() && t[j] == '.') {
+    ++j;
+    if (!digits()) return std::string::npos;
+  }
+  if (j < t.size() && (t[j] == 'e' || t[j] == 'E')) {
+    ++j;
+    if (j < t.size() && (t[j] == '+' || t[j] == '-')) ++j;
+    if (!digits()) return std::string::npos;
+  }
+  if (j < t.size() && (std::isalnum(static_cast<unsigned char>(t[j])) || t[j] == '.'))
+    return std::string::npos;
+  return j;
+}
+
 struct Parser {
   const std::string& t;
   const std::string& name;
@@ -204,9 +247,13 @@ struct Parser {
             out.push_back('\f');
             break;
           case 'u': {
-            if (i + 4 > t.size()) return fail("bad \\u escape");
-            unsigned v = static_cast<unsigned>(std::strtoul(t.substr(i, 4).c_str(), nullptr, 16));
-            i += 4;
+            unsigned v = 0;
+            for (int k = 0; k < 4; ++k) {
+              const int d = i < t.size() ? hex_digit(t[i]) : -1;
+              if (d < 0) return fail("bad \\u escape (four hex digits)");
+              v = v * 16 + static_cast<unsigned>(d);
+              ++i;
+            }
             if (v < 0x80) {
               out.push_back(static_cast<char>(v));
             } else if (v < 0x800) {
@@ -219,9 +266,18 @@ struct Parser {
             }
             break;
           }
-          default:
+          case '"':
+          case '\\':
+          case '/':
             out.push_back(e);
+            break;
+          default:
+            --i;
+            return fail(std::string("bad escape \\") + e);
         }
+      } else if (static_cast<unsigned char>(c) < 0x20) {
+        --i;
+        return fail("control character in a string (escape it)");
       } else {
         out.push_back(c);
       }
@@ -307,11 +363,23 @@ struct Parser {
       out = Json();
       return true;
     }
-    const char* start = t.c_str() + i;
-    char* end = nullptr;
-    double v = std::strtod(start, &end);
-    if (end == start) return fail("unexpected character");
-    i += static_cast<std::size_t>(end - start);
+    // A number, RFC 8259: -? (0 | [1-9][0-9]*) (. [0-9]+)? ([eE] [+-]? [0-9]+)?
+    const std::size_t end = number_end(t, i);
+    if (end == std::string::npos) {
+      std::size_t j = i;
+      while (j < t.size() && j - i < 24 &&
+             (std::isalnum(static_cast<unsigned char>(t[j])) || t[j] == '+' || t[j] == '-' ||
+              t[j] == '.'))
+        ++j;
+      if (j == i) return fail(std::string("unexpected character '") + t[i] + "'");
+      return fail("'" + t.substr(i, j - i) +
+                  "' is not a JSON number (decimal, no leading zeros, hex, '+' or words)");
+    }
+    double v = 0.0;
+    if (!parse_number(t.substr(i, end - i).c_str(), v)) {
+      return fail("number '" + t.substr(i, end - i) + "' is out of range");
+    }
+    i = end;
     out = Json::number(v);
     return true;
   }
@@ -334,14 +402,9 @@ bool Json::parse(const std::string& text, const std::string& name, Json& out, st
 }
 
 bool Json::parse_file(const std::string& path, Json& out, std::string& error) {
-  std::ifstream f(path);
-  if (!f) {
-    error = path + ": cannot open";
-    return false;
-  }
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse(ss.str(), path, out, error);
+  std::string text;
+  if (!read_text_file(path, text, error)) return false;
+  return parse(text, path, out, error);
 }
 
 }  // namespace bracelet::hostsim

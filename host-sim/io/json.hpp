@@ -1,5 +1,8 @@
 // A small JSON value, parser and writer for the project's own files (trials.json, arm.json,
-// summary.json). The parser reports errors as file:line:column.
+// summary.json). The parser is strict RFC 8259: numbers are -?(0|[1-9][0-9]*)(.[0-9]+)?
+// ([eE][+-]?[0-9]+)? and finite (no hex, no leading zeros or '+', no NaN or Infinity), strings take
+// only the standard escapes and no raw control characters, nesting stops at 64 levels. Errors are
+// file:line:column: what. Files are read bounded (io/text_file.hpp).
 #pragma once
 
 #include <map>

@@ -9,6 +9,7 @@
 
 #include <matio.h>
 
+#include "io/csv.hpp"
 #include "io/imu_recording.hpp"
 #include "io/json.hpp"
 #include "orient/broad_error.hpp"
@@ -232,6 +233,67 @@ TEST(Json, ParsesAndReportsLineAndColumn) {
   o.set("k", Json::number(1.5));
   o.set("s", Json::string("a\"b"));
   EXPECT_EQ(o.dump(), R"({"k":1.5,"s":"a\"b"})");
+}
+
+TEST(Json, NumbersAreRfc8259Only) {
+  Json j;
+  std::string err;
+  const std::pair<const char*, double> good[] = {{"0", 0.0},      {"-0.5", -0.5}, {"12e-1", 1.2},
+                                                 {"1E+2", 100.0}, {"0.25", 0.25}, {"-7", -7.0}};
+  for (const auto& [text, want] : good) {
+    ASSERT_TRUE(Json::parse(std::string("[") + text + "]", "n.json", j, err))
+        << text << ": " << err;
+    EXPECT_EQ(j.items()[0].as_number(), want) << text;
+  }
+  // strtod took all of these (hex as its value, 00.25 as 0.25, NaN and Infinity as such).
+  for (const char* bad : {"0x10", "0x0.4p0", "00.25", "01", "+1", ".25", "1.", "1e", "1.5.2", "NaN",
+                          "Infinity", "-Infinity", "1e400", "- 1", "0.25e+"}) {
+    EXPECT_FALSE(Json::parse(std::string("{\"k\": ") + bad + "}", "n.json", j, err)) << bad;
+    EXPECT_EQ(err.rfind("n.json:1:7: ", 0), 0u) << bad << ": " << err;
+  }
+  EXPECT_FALSE(Json::parse("[0x10]", "n.json", j, err));
+  EXPECT_EQ(err,
+            "n.json:1:2: '0x10' is not a JSON number (decimal, no leading zeros, hex, '+' or "
+            "words)");
+  EXPECT_FALSE(Json::parse("[1e400]", "n.json", j, err));
+  EXPECT_EQ(err, "n.json:1:2: number '1e400' is out of range");
+}
+
+TEST(Json, StringsTakeOnlyTheStandardEscapes) {
+  Json j;
+  std::string err;
+  ASSERT_TRUE(Json::parse(R"(["a\"b\\c\/d\n\u0041\u00e9"])", "s.json", j, err)) << err;
+  EXPECT_EQ(j.items()[0].as_string(), "a\"b\\c/d\nA\xc3\xa9");
+  EXPECT_FALSE(Json::parse(R"(["\q"])", "s.json", j, err));
+  EXPECT_NE(err.find("bad escape \\q"), std::string::npos) << err;
+  EXPECT_FALSE(Json::parse(R"(["\u12g4"])", "s.json", j, err));
+  EXPECT_NE(err.find("bad \\u escape"), std::string::npos) << err;
+  EXPECT_FALSE(Json::parse("[\"a\tb\"]", "s.json", j, err));
+  EXPECT_NE(err.find("control character in a string"), std::string::npos) << err;
+}
+
+TEST(CsvRecording, NumbersAreStrictDecimal) {
+  ImuRecording r;
+  std::string err;
+  for (const char* bad : {"0x1p-6", "0x10", "inf", "-infinity", "1e999", "1.5abc", "--1"}) {
+    const std::string p = temp_path("strict.csv");
+    write_file(p, std::string("t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0,20,-40\n0.01,") +
+                      bad + ",0,0,0,0,9.8,0,20,-40\n");
+    EXPECT_FALSE(load_imu_recording(p, r, err)) << bad;
+    EXPECT_NE(err.find("strict.csv:3: column 'gx': '" + std::string(bad) + "' is not a number"),
+              std::string::npos)
+        << err;
+  }
+}
+
+TEST(CsvRecording, ALineLongerThanTheLimitIsAnError) {
+  const std::string p = temp_path("long.csv");
+  write_file(p, "t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0,20,-40\n" +
+                    std::string(kMaxCsvLineBytes + 1, '1') + "\n");
+  ImuRecording r;
+  std::string err;
+  EXPECT_FALSE(load_imu_recording(p, r, err));
+  EXPECT_NE(err.find("long.csv:3: line longer than 65536 bytes"), std::string::npos) << err;
 }
 
 }  // namespace
