@@ -160,8 +160,11 @@ ImuRecording cut(const ImuRecording& in, double start_s, double seconds) {
 bool load_100hz(const std::string& path, ImuRecording& rec, std::string& err) {
   ImuRecording raw;
   if (!load_imu_recording(path, raw, err)) return false;
-  rec = std::fabs(raw.rate_hz - 100.0) > 1e-9 ? resample(raw, 100.0) : raw;
-  return true;
+  if (std::fabs(raw.rate_hz - 100.0) <= 1e-9) {
+    rec = std::move(raw);
+    return true;
+  }
+  return resample(raw, 100.0, rec, err);
 }
 
 void print_counters(const NodeRunResult& r) {

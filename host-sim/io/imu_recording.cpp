@@ -1,11 +1,14 @@
 #include "io/imu_recording.hpp"
 
 #include <matio.h>
+#include <sys/stat.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -36,34 +39,114 @@ std::string stem_of(const std::string& path) {
   return dot == std::string::npos ? base : base.substr(0, dot);
 }
 
-// Reads a real double matrix `name` of shape rows x cols (rows = 0: any) into column-major `data`.
-bool read_matrix(mat_t* mat, const std::string& file, const char* name, std::size_t rows,
-                 std::size_t cols, std::vector<double>& data, std::size_t& n_rows,
+const char* class_name(matio_classes c) {
+  switch (c) {
+    case MAT_C_CELL:
+      return "a cell array";
+    case MAT_C_STRUCT:
+      return "a struct";
+    case MAT_C_OBJECT:
+      return "an object";
+    case MAT_C_CHAR:
+      return "a char array";
+    case MAT_C_SPARSE:
+      return "a sparse matrix";
+    case MAT_C_FUNCTION:
+      return "a function handle";
+    case MAT_C_OPAQUE:
+      return "an opaque object";
+    case MAT_C_INT64:
+    case MAT_C_UINT64:
+      return "a 64-bit integer matrix";
+    default:
+      return "not a numeric matrix";
+  }
+}
+
+// The element type a numeric class is read as, MAT_T_UNKNOWN for any other class.
+matio_types numeric_type(matio_classes c) {
+  switch (c) {
+    case MAT_C_DOUBLE:
+      return MAT_T_DOUBLE;
+    case MAT_C_SINGLE:
+      return MAT_T_SINGLE;
+    case MAT_C_INT8:
+      return MAT_T_INT8;
+    case MAT_C_UINT8:
+      return MAT_T_UINT8;
+    case MAT_C_INT16:
+      return MAT_T_INT16;
+    case MAT_C_UINT16:
+      return MAT_T_UINT16;
+    case MAT_C_INT32:
+      return MAT_T_INT32;
+    case MAT_C_UINT32:
+      return MAT_T_UINT32;
+    default:
+      return MAT_T_UNKNOWN;
+  }
+}
+
+// Reads the real numeric matrix `name` of shape rows x cols (rows = 0: any, up to kMaxImuSamples)
+// into column-major `data`. The class, rank, shape and complex flag are checked on the header
+// (Mat_VarReadInfo) before any data is read, and the size against the file's: deflate packs at
+// most 1032 bytes into one, so a field claiming more data than that is refused before it is
+// allocated.
+bool read_matrix(mat_t* mat, const std::string& file, std::uint64_t file_bytes, const char* name,
+                 std::size_t rows, std::size_t cols, std::vector<double>& data, std::size_t& n_rows,
                  std::string& error) {
-  VarPtr v(Mat_VarRead(mat, name));
-  if (!v) {
+  const std::string field = file + ": field '" + name + "'";
+  VarPtr info(Mat_VarReadInfo(mat, name));
+  if (!info) {
     error = file + ": missing field '" + name + "'";
     return false;
   }
-  if (v->rank != 2 || v->isComplex || v->data == nullptr) {
-    error = file + ": field '" + name + "' is not a real numeric matrix";
+  if (numeric_type(info->class_type) == MAT_T_UNKNOWN) {
+    error = field + " is " + class_name(info->class_type) + ", expected a real numeric matrix";
     return false;
   }
-  const std::size_t r = v->dims[0], c = v->dims[1];
+  if (info->isComplex) {
+    error = field + " is complex, expected a real numeric matrix";
+    return false;
+  }
+  if (info->rank != 2 || info->dims == nullptr) {
+    error = field + " has " + std::to_string(info->rank) + " dimensions, expected a matrix";
+    return false;
+  }
+  const std::size_t r = info->dims[0], c = info->dims[1];
   if ((rows != 0 && r != rows) || c != cols) {
     std::ostringstream os;
-    os << file << ": field '" << name << "' has shape " << r << " x " << c << ", expected "
+    os << field << " has shape " << r << " x " << c << ", expected "
        << (rows ? std::to_string(rows) : std::string("N")) << " x " << cols;
     error = os.str();
     return false;
   }
-  // Numeric classes (double, single, integers, logical as uint8) converted to double.
+  if (r > kMaxImuSamples) {
+    error = field + " has " + std::to_string(r) + " rows, more than the limit of " +
+            std::to_string(kMaxImuSamples) + " samples";
+    return false;
+  }
   const std::size_t count = r * c;
+  if (static_cast<std::uint64_t>(count) > 1032 * file_bytes + 4096) {
+    error = field + " claims " + std::to_string(count) + " elements, more than a " +
+            std::to_string(file_bytes) + "-byte file can hold";
+    return false;
+  }
+  VarPtr v(Mat_VarRead(mat, name));
+  const matio_types type = numeric_type(info->class_type);
+  if (!v || v->class_type != info->class_type || v->isComplex || v->rank != 2 ||
+      v->dims == nullptr || v->dims[0] != r || v->dims[1] != c || v->data_type != type ||
+      (count > 0 &&
+       (v->data == nullptr || v->nbytes / static_cast<std::size_t>(Mat_SizeOf(type)) < count))) {
+    error = field + " could not be read as the " + std::to_string(r) + " x " + std::to_string(c) +
+            " matrix its header declares";
+    return false;
+  }
   data.resize(count);
   auto copy = [&](auto* p) {
     for (std::size_t k = 0; k < count; ++k) data[k] = static_cast<double>(p[k]);
   };
-  switch (v->data_type) {
+  switch (type) {
     case MAT_T_DOUBLE:
       copy(static_cast<const double*>(v->data));
       break;
@@ -85,12 +168,9 @@ bool read_matrix(mat_t* mat, const std::string& file, const char* name, std::siz
     case MAT_T_INT32:
       copy(static_cast<const std::int32_t*>(v->data));
       break;
-    case MAT_T_UINT32:
+    default:  // MAT_T_UINT32, the only numeric type left
       copy(static_cast<const std::uint32_t*>(v->data));
       break;
-    default:
-      error = file + ": field '" + name + "' has an unsupported element type";
-      return false;
   }
   n_rows = r;
   return true;
@@ -106,6 +186,12 @@ void count_nonfinite(ImuRecording& rec) {
 }
 
 bool load_mat(const std::string& path, ImuRecording& out, std::string& error) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    error = path + ": cannot open (" + std::strerror(errno) + ")";
+    return false;
+  }
+  const auto bytes = static_cast<std::uint64_t>(st.st_size);
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) {
     error = path + ": cannot open as a MATLAB 5 file";
@@ -113,10 +199,14 @@ bool load_mat(const std::string& path, ImuRecording& out, std::string& error) {
   }
   std::vector<double> gyr, acc, mag, quat, mov, rate;
   std::size_t n = 0, n2 = 0;
-  if (!read_matrix(mat.get(), path, "imu_gyr", 0, 3, gyr, n, error)) return false;
-  if (!read_matrix(mat.get(), path, "imu_acc", n, 3, acc, n2, error)) return false;
-  if (!read_matrix(mat.get(), path, "imu_mag", n, 3, mag, n2, error)) return false;
-  if (!read_matrix(mat.get(), path, "sampling_rate", 1, 1, rate, n2, error)) return false;
+  if (!read_matrix(mat.get(), path, bytes, "imu_gyr", 0, 3, gyr, n, error)) return false;
+  if (n == 0) {
+    error = path + ": field 'imu_gyr' has no rows";
+    return false;
+  }
+  if (!read_matrix(mat.get(), path, bytes, "imu_acc", n, 3, acc, n2, error)) return false;
+  if (!read_matrix(mat.get(), path, bytes, "imu_mag", n, 3, mag, n2, error)) return false;
+  if (!read_matrix(mat.get(), path, bytes, "sampling_rate", 1, 1, rate, n2, error)) return false;
   if (!(rate[0] > 0.0) || !std::isfinite(rate[0])) {
     error = path + ": sampling_rate is not a positive number";
     return false;
@@ -124,11 +214,13 @@ bool load_mat(const std::string& path, ImuRecording& out, std::string& error) {
   // The reference and the movement mask are optional for `orient`, required for evaluation.
   {
     VarPtr probe(Mat_VarReadInfo(mat.get(), "opt_quat"));
-    if (probe && !read_matrix(mat.get(), path, "opt_quat", n, 4, quat, n2, error)) return false;
+    if (probe && !read_matrix(mat.get(), path, bytes, "opt_quat", n, 4, quat, n2, error))
+      return false;
   }
   {
     VarPtr probe(Mat_VarReadInfo(mat.get(), "movement"));
-    if (probe && !read_matrix(mat.get(), path, "movement", n, 1, mov, n2, error)) return false;
+    if (probe && !read_matrix(mat.get(), path, bytes, "movement", n, 1, mov, n2, error))
+      return false;
   }
   out = ImuRecording{};
   out.name = stem_of(path);
@@ -187,6 +279,11 @@ bool load_csv(const std::string& path, ImuRecording& out, std::string& error) {
     }
     if (!out.t_s.empty() && !(v[0] > out.t_s.back())) {
       error = path + ":" + std::to_string(csv.line()) + ": t_s does not increase";
+      return false;
+    }
+    if (out.t_s.size() >= kMaxImuSamples) {
+      error = path + ":" + std::to_string(csv.line()) + ": more than the limit of " +
+              std::to_string(kMaxImuSamples) + " samples";
       return false;
     }
     out.t_s.push_back(v[0]);
@@ -265,18 +362,32 @@ Eigen::Vector4d slerp(const Eigen::Vector4d& a, Eigen::Vector4d b, double u) {
 }
 }  // namespace
 
-ImuRecording resample(const ImuRecording& in, double rate_hz) {
+bool resample(const ImuRecording& in, double rate_hz, ImuRecording& out, std::string& error) {
   // Anti-aliased: each output sample is the mean of the input samples within half an output period
   // of it (a box filter of one output period, first null at rate_hz; no delay). The reference
   // orientation is interpolated (slerp), the movement flag taken from the nearest input sample.
-  ImuRecording out;
+  out = ImuRecording{};
   out.name = in.name;
   out.path = in.path;
   out.rate_hz = rate_hz;
-  if (in.size() < 2 || !(rate_hz > 0.0)) return out;
+  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
+    error = in.path + ": cannot resample to " + std::to_string(rate_hz) + " Hz";
+    return false;
+  }
+  if (in.size() < 2) return true;
   const double t0 = in.t_s.front(), t1 = in.t_s.back();
   const double half = 0.5 / rate_hz;
-  const std::size_t n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz)) + 1;
+  const double n_samples = std::floor((t1 - t0) * rate_hz) + 1;
+  if (!(n_samples <= static_cast<double>(kMaxImuSamples))) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  ": %.6g s at %.6g Hz is %.6g samples, more than the limit of %zu samples",
+                  t1 - t0, rate_hz, n_samples, kMaxImuSamples);
+    error = in.path + b;
+    return false;
+  }
+  const auto n = static_cast<std::size_t>(n_samples);
+  out.t_s.reserve(n);
   std::size_t j = 0, lo = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double t = t0 + static_cast<double>(i) / rate_hz;
@@ -315,7 +426,7 @@ ImuRecording resample(const ImuRecording& in, double rate_hz) {
     if (!in.movement.empty()) out.movement.push_back(in.movement[u < 0.5 ? j : j + 1]);
   }
   count_nonfinite(out);
-  return out;
+  return true;
 }
 
 }  // namespace bracelet::hostsim

@@ -218,7 +218,15 @@ int cmd_eval_broad(int argc, char** argv) {
       ++failures;
       continue;
     }
-    if (rate_hz > 0) rec = resample(rec, rate_hz);
+    if (rate_hz > 0) {
+      ImuRecording at_rate;
+      if (!resample(rec, rate_hz, at_rate, err)) {
+        std::fprintf(stderr, "eval-broad: %s\n", err.c_str());
+        ++failures;
+        continue;
+      }
+      rec = std::move(at_rate);
+    }
     if (!rec.has_reference()) {
       std::fprintf(stderr, "eval-broad: %s: no opt_quat reference, skipped\n", path.c_str());
       ++failures;

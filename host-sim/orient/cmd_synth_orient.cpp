@@ -61,6 +61,13 @@ int cmd_synth_orient(int argc, char** argv) {
     std::fprintf(stderr, "synth-orient: --out DIR required; --seconds > 5, --rate > 10\n");
     return 2;
   }
+  if (!(seconds * rate <= static_cast<double>(kMaxImuSamples))) {
+    std::fprintf(stderr,
+                 "synth-orient: --seconds %g at --rate %g is %.6g samples, more than the limit of "
+                 "%zu samples\n",
+                 seconds, rate, seconds * rate, kMaxImuSamples);
+    return 1;
+  }
   mkdir(out.c_str(), 0755);
 
   using kernels::Quat;

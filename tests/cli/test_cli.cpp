@@ -33,6 +33,14 @@ TEST(Cli, CommandsStopOnABadNumber) {
   EXPECT_EQ(run(cmd_simulate, {"simulate", "--motion", "1", "--seed", "1.5", "--out", out}), 2);
   EXPECT_EQ(run(cmd_eval_fusion, {"eval-fusion", "--simulate", "--seeds", "1,,2"}), 2);
   EXPECT_EQ(run(cmd_eval_fusion, {"eval-fusion", "--simulate", "--set", "acc_sigma=0.1x"}), 2);
+  EXPECT_EQ(run(cmd_synth_orient, {"synth-orient", "--out", out, "--rate", "0x64"}), 2);
+}
+
+// Sizes that come from the command line are bounded: an error (exit 1) before the allocation.
+TEST(Cli, SampleCountsAreBounded) {
+  const std::string out = ::testing::TempDir() + "cli_never_written";
+  EXPECT_EQ(run(cmd_synth_orient, {"synth-orient", "--out", out, "--seconds", "1e9"}), 1);
+  EXPECT_EQ(run(cmd_synth_orient, {"synth-orient", "--out", out, "--rate", "1e12"}), 1);
 }
 
 }  // namespace

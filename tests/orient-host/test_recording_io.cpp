@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
+#include <iterator>
 #include <string>
 #include <tuple>
 
@@ -155,6 +157,140 @@ TEST(MatRecording, MissingFieldAndWrongShapeAreNamed) {
   EXPECT_NE(err.find("bogus.mat"), std::string::npos) << err;
 }
 
+// A BROAD-shaped .mat whose `field` is written by `make` (the other fields good, 8 samples).
+template <typename Make>
+void write_mat_with(const std::string& path, const char* field, Make make) {
+  mat_t* m = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(m, nullptr);
+  for (const char* name : {"imu_gyr", "imu_acc", "imu_mag", "sampling_rate"}) {
+    matvar_t* v = nullptr;
+    if (std::string(name) == field) {
+      v = make();
+    } else {
+      const bool rate = std::string(name) == "sampling_rate";
+      std::vector<double> data(rate ? 1 : 24, rate ? 100.0 : 0.5);
+      size_t dims[2] = {rate ? 1u : 8u, rate ? 1u : 3u};
+      v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data.data(), 0);
+    }
+    ASSERT_NE(v, nullptr) << name;
+    ASSERT_EQ(Mat_VarWrite(m, v, MAT_COMPRESSION_NONE), 0) << name;
+    if (v->class_type == MAT_C_SPARSE) v->data = nullptr;  // the sparse parts are the caller's
+    Mat_VarFree(v);
+  }
+  Mat_Close(m);
+}
+
+// matio hands back whatever class the file declares; reading a sparse matrix's bookkeeping as
+// doubles read past its end (a SIGSEGV on a 616-byte file). Every class but a real numeric matrix
+// is refused by name, before its data is read.
+TEST(MatRecording, EveryClassButARealNumericMatrixIsRefusedByName) {
+  size_t dims[2] = {8, 3};
+  static mat_uint32_t ir[1] = {0}, jc[4] = {0, 1, 1, 1};
+  static double one[1] = {1.0};
+  static mat_sparse_t sparse{1, ir, 1, jc, 4, 1, one};
+  std::vector<double> re(24, 1.0), im(24, 2.0);
+  mat_complex_split_t z{re.data(), im.data()};
+  std::vector<char> chars(24, 'a');
+  std::vector<long long> i64(24, 5);
+  std::vector<double> d3(48, 0.5);
+  size_t dims3[3] = {8, 3, 2};
+  const std::pair<std::function<matvar_t*()>, std::string> cases[] = {
+      {[&] {
+         return Mat_VarCreate("imu_gyr", MAT_C_SPARSE, MAT_T_DOUBLE, 2, dims, &sparse,
+                              MAT_F_DONT_COPY_DATA);
+       },
+       "field 'imu_gyr' is a sparse matrix, expected a real numeric matrix"},
+      {[&] {
+         return Mat_VarCreate("imu_gyr", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &z, MAT_F_COMPLEX);
+       },
+       "field 'imu_gyr' is complex, expected a real numeric matrix"},
+      {[&] { return Mat_VarCreate("imu_gyr", MAT_C_CHAR, MAT_T_UINT8, 2, dims, chars.data(), 0); },
+       "field 'imu_gyr' is a char array"},
+      {[&] { return Mat_VarCreate("imu_gyr", MAT_C_INT64, MAT_T_INT64, 2, dims, i64.data(), 0); },
+       "field 'imu_gyr' is a 64-bit integer matrix"},
+      {[&] { return Mat_VarCreate("imu_gyr", MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims3, d3.data(), 0); },
+       "field 'imu_gyr' has 3 dimensions, expected a matrix"},
+      {[&] {
+         const char* names[1] = {"x"};
+         size_t d1[2] = {1, 1};
+         return Mat_VarCreateStruct("imu_gyr", 2, d1, names, 1);
+       },
+       "field 'imu_gyr' is a struct"},
+      {[&] {
+         size_t d1[2] = {1, 1};
+         return Mat_VarCreate("sampling_rate", MAT_C_SPARSE, MAT_T_DOUBLE, 2, d1, &sparse,
+                              MAT_F_DONT_COPY_DATA);
+       },
+       "field 'sampling_rate' is a sparse matrix"},
+  };
+  for (const auto& [make, want] : cases) {
+    const std::string p = temp_path("class.mat");
+    const std::string field = want.substr(7, want.find('\'', 7) - 7);
+    write_mat_with(p, field.c_str(), make);
+    ImuRecording r;
+    std::string err;
+    EXPECT_FALSE(load_imu_recording(p, r, err)) << want;
+    EXPECT_NE(err.find("class.mat: " + want), std::string::npos) << err;
+  }
+  // Logical and integer matrices are numbers (a movement mask is often logical).
+  std::vector<std::uint8_t> ones(24, 1);
+  const std::string p = temp_path("logical.mat");
+  write_mat_with(p, "imu_gyr", [&] {
+    return Mat_VarCreate("imu_gyr", MAT_C_UINT8, MAT_T_UINT8, 2, dims, ones.data(), MAT_F_LOGICAL);
+  });
+  ImuRecording r;
+  std::string err;
+  ASSERT_TRUE(load_imu_recording(p, r, err)) << err;
+  EXPECT_EQ(r.gyr_rad_s[7], Eigen::Vector3d(1, 1, 1));
+}
+
+TEST(MatRecording, AFieldClaimingMoreDataThanTheFileCanHoldIsRefusedBeforeReading) {
+  // A header that says 10^6 x 3 doubles in a file of a few hundred bytes.
+  const std::string p = temp_path("claims.mat");
+  write_mat(
+      p,
+      {{"imu_gyr", 1000, 3}, {"imu_acc", 1000, 3}, {"imu_mag", 1000, 3}, {"sampling_rate", 1, 1}});
+  std::string bytes;
+  {
+    std::ifstream f(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  // The first array's dimensions: the int32 pair 1000, 3 after the header (little endian).
+  const std::string dims("\xe8\x03\x00\x00\x03\x00\x00\x00", 8);
+  const auto at = bytes.find(dims);
+  ASSERT_NE(at, std::string::npos);
+  bytes.replace(at, 4, std::string("\x00\x00\x98\x00", 4));  // 9961472 rows
+  bytes.resize(at + 64);                                     // and the data cut off
+  {
+    std::ofstream f(p, std::ios::binary);
+    f << bytes;
+  }
+  ImuRecording r;
+  std::string err;
+  EXPECT_FALSE(load_imu_recording(p, r, err));
+  EXPECT_NE(err.find("claims.mat: field 'imu_gyr' claims 29884416 elements, more than a"),
+            std::string::npos)
+      << err;
+}
+
+TEST(Resample, ASampleCountBeyondTheLimitIsAnError) {
+  // Three rows, the last 10^9 s later: at 100 Hz that is 10^11 samples.
+  const std::string p = temp_path("gap.csv");
+  write_file(p,
+             "t_s,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,20,0,-40\n"
+             "0.01,0,0,0,0,0,9.8,20,0,-40\n1000000000,0,0,0,0,0,9.8,20,0,-40\n");
+  ImuRecording raw, out;
+  std::string err;
+  ASSERT_TRUE(load_imu_recording(p, raw, err)) << err;
+  EXPECT_FALSE(resample(raw, 100.0, out, err));
+  EXPECT_NE(err.find("gap.csv: 1e+09 s at 100 Hz is 1e+11 samples, more than the limit of "
+                     "10000000 samples"),
+            std::string::npos)
+      << err;
+  EXPECT_FALSE(resample(raw, 0.0, out, err));
+  EXPECT_FALSE(resample(raw, std::nan(""), out, err));
+}
+
 TEST(Resample, KeepsConstantSignalsAndLength) {
   ImuRecording in;
   in.rate_hz = 285.714;
@@ -164,7 +300,9 @@ TEST(Resample, KeepsConstantSignalsAndLength) {
     in.acc_m_s2.emplace_back(0, 0, 9.81);
     in.mag_uT.emplace_back(0, 20, -40);
   }
-  const ImuRecording out = resample(in, 100.0);
+  ImuRecording out;
+  std::string err;
+  ASSERT_TRUE(resample(in, 100.0, out, err)) << err;
   EXPECT_EQ(out.rate_hz, 100.0);
   EXPECT_EQ(out.size(), 1000u);
   for (std::size_t i = 0; i < out.size(); ++i) {

@@ -213,7 +213,8 @@ TEST(Replay, BroadTrialsStayWithinHalfADegreeOfTheKernelRun) {
     ImuRecording raw;
     std::string err;
     if (!load_imu_recording(dir + name + ".mat", raw, err)) GTEST_SKIP() << err;
-    const ImuRecording rec = resample(raw, 100.0);
+    ImuRecording rec;
+    ASSERT_TRUE(resample(raw, 100.0, rec, err)) << err;
     const OrientationError eo = broad_rmse(run_orientation(rec, OrientOptions{}).q_nav_body, rec);
     NodeRecordOptions opt;
     trace::Trace t, back;
