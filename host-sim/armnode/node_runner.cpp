@@ -9,6 +9,7 @@
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "bracelet/dw1000/dw1000.hpp"
 #include "bracelet/dw1000/twr.hpp"
+#include "io/cli.hpp"
 #include "io/text_file.hpp"
 #include "trace/recording.hpp"
 #include "trace/replay.hpp"
@@ -189,16 +190,15 @@ bool run_node_replay(const trace::Trace& t, const std::string& source, const Rec
     error = source + ": no `device arm-bench` header line (not an arm node trace)";
     return false;
   }
-  char* end = nullptr;
   const std::string su = dev->get("start_us"), st = dev->get("t0_s");
-  const unsigned long long start_us = std::strtoull(su.c_str(), &end, 10);
-  if (su.empty() || *end != '\0') {
+  std::uint64_t start_us = 0;
+  if (!parse_u64(su.c_str(), start_us)) {
     error = source + ": device arm-bench: start_us '" + su + "' is not a number";
     return false;
   }
-  const double t0 = std::strtod(st.c_str(), &end);
-  if (st.empty() || *end != '\0') {
-    error = source + ": device arm-bench: t0_s '" + st + "' is not a number";
+  double t0 = 0.0;
+  if (!parse_number(st.c_str(), t0)) {
+    error = source + ": device arm-bench: t0_s '" + st + "' is not a finite number";
     return false;
   }
   trace::Replay rp(t, source);

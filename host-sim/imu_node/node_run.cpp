@@ -9,6 +9,7 @@
 
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 #include "devices/mpu9250_bench.hpp"
+#include "io/cli.hpp"
 #include "trace/recording.hpp"
 #include "trace/replay.hpp"
 
@@ -178,18 +179,16 @@ bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind sc
   }
   Wiring w;
   const std::string bus = dev->get("bus");
-  auto num = [&](const std::string& key, const std::string& v, unsigned long max,
-                 unsigned long& outv) {
-    char* end = nullptr;
-    const unsigned long x = std::strtoul(v.c_str(), &end, 0);
-    if (v.empty() || *end || x > max) {
+  // Decimal, or hex with 0x (the I2C address): "017" is neither octal nor 17.
+  auto num = [&](const std::string& key, const std::string& v, std::uint64_t max,
+                 std::uint64_t& outv) {
+    if (!parse_uint_dec_or_hex(v.c_str(), max, outv)) {
       error = source + ": device mpu9250: bad " + key + "=\"" + v + "\"";
       return false;
     }
-    outv = x;
     return true;
   };
-  unsigned long x = 0;
+  std::uint64_t x = 0;
   if (bus == "spi") {
     w.bus = NodeBus::kSpi;
     if (!num("cs", dev->get("cs", "0"), 255, x)) return false;
@@ -202,7 +201,7 @@ bool replay_node(const trace::Trace& t, const std::string& source, ScalarKind sc
     error = source + ": device mpu9250: bus=\"" + bus + "\" (spi or i2c)";
     return false;
   }
-  if (!num("int_line", dev->get("int_line", "0"), 0xFFFFFFFFul, x)) return false;
+  if (!num("int_line", dev->get("int_line", "0"), 0xFFFFFFFFu, x)) return false;
   w.int_line = static_cast<std::uint32_t>(x);
 
   trace::Replay replay(t, source);

@@ -252,3 +252,25 @@ TEST(BundledTraces, MountingStatesWidenTheRecordedVariances) {
     EXPECT_GT(m.p_var_m2[1], 1.5f * r.p_var_m2[1]) << u;
   }
 }
+
+// The header's time mapping is read strictly: t0_s=nan once gave NaN times and RMSE over them.
+TEST(BundledTraces, ATimeMappingThatIsNotANumberIsAnError) {
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"t0_s", "nan"},
+                                   {"t0_s", "0x10"},
+                                   {"t0_s", "inf"},
+                                   {"start_us", "-5"},
+                                   {"start_us", "1e6"}}) {
+    hs::trace::Trace t;
+    t.header = bundle(1).trace.header;
+    for (hs::trace::DeviceInfo& d : t.header.devices)
+      for (auto& kv : d.settings)
+        if (kv.first == key) kv.second = value;
+    hs::armnode::NodeRunOutput out;
+    std::string error;
+    EXPECT_FALSE(hs::armnode::run_node_replay(t, "node.trace", bundle(1).meta,
+                                              hs::armnode::NodeRunOptions{}, out, error));
+    EXPECT_EQ(error.rfind("node.trace: device arm-bench: " + key + " '" + value + "' is not a", 0),
+              0u)
+        << error;
+  }
+}

@@ -212,6 +212,22 @@ TEST(Trace, SpecificErrorsNameLineAndProblem) {
       {"10 clock-now\nend 1\n", "cut.trace:4: clock-now record needs 1 fields"},
       {"10 clock-now 5\nend 2\n", "cut.trace:5: end line says 2 records"},
       {"10 clock-now 5\nend 1\nmore\n", "cut.trace:6: text after the end line"},
+      // A read that succeeded must hold its data (replay once left the buffer unwritten).
+      {"10 i2c-wr 0x68 3a 2 - ok\nend 1\n",
+       "cut.trace:4: i2c-wr with status ok holds no data (\"-\"): the 2 bytes read are missing"},
+      {"10 i2c-r 0x68 6 - ok\nend 1\n", "cut.trace:4: i2c-r with status ok holds no data"},
+      {"10 spi 0 1000000 aa00 - ok\nend 1\n", "cut.trace:4: spi with status ok holds no data"},
+      {"10 spi 0 1000000 aa00 0011 timeout\nend 1\n",
+       "cut.trace:4: spi with status timeout holds read data"},
+      // The monotonic clock: clock-now values and a line's edge times never decrease.
+      {"10 clock-now 500\n20 clock-now 499\nend 2\n",
+       "cut.trace:5: clock-now value 499 is before the one at line 4 (500): the clock goes "
+       "backwards"},
+      {"10 gpio-wait 0 rising 100 700 ok\n20 gpio-wait 1 rising 100 650 ok\n"
+       "30 gpio-wait 0 rising 100 1 ok\nend 3\n",
+       "cut.trace:6: gpio-wait edge time 1 on line 0 is before that line's edge at line 4 (700)"},
+      {"10 spi 0 1000000 " + std::string(70000, 'a') + " - timeout\nend 1\n",
+       "cut.trace:4: line longer than 65536 bytes"},
   };
   for (const Case& c : cases) {
     Trace t;
@@ -225,6 +241,51 @@ TEST(Trace, SpecificErrorsNameLineAndProblem) {
   EXPECT_EQ(err, "v.trace:1: trace format version 2 not supported (this build reads 1)");
   EXPECT_FALSE(load_trace("/nonexistent/x.trace", t, err));
   EXPECT_NE(err.find("/nonexistent/x.trace: cannot open"), std::string::npos);
+}
+
+// An edge queued before the wait began is earlier than the last clock-now read: allowed (a live
+// node sees that); only a line's own edges, and clock-now values among themselves, must not go
+// back.
+TEST(Trace, AnEdgeBeforeTheLastClockReadIsAccepted) {
+  Trace t;
+  std::string err;
+  EXPECT_TRUE(
+      parse_trace("bracelet-trace 1\n---\n10 clock-now 900\n20 gpio-wait 0 rising 100 850 ok\n"
+                  "30 gpio-wait 0 rising 100 0 timeout\n40 clock-now 950\nend 4\n",
+                  "ok.trace", t, err))
+      << err;
+}
+
+// A trace built in memory (not through the reader) with a successful read that holds no data:
+// the replay diverges instead of serving an unwritten buffer.
+TEST(Trace, ReplayDivergesOnAnOkReadWithoutData) {
+  Trace t;
+  Record r;
+  r.kind = Kind::kI2cWriteRead;
+  r.target = 0x68;
+  r.tx = {0x3a};
+  r.rx_len = 2;
+  r.line = 7;
+  t.records.push_back(r);
+  Replay rp(t, "mem.trace");
+  const std::uint8_t reg = 0x3a;
+  std::uint8_t buf[2] = {0xee, 0xee};
+  EXPECT_EQ(rp.i2c().write_read(0x68, &reg, 1, buf, 2), hal::Status::kDiverged);
+  EXPECT_TRUE(rp.diverged());
+  EXPECT_EQ(rp.error().rfind("mem.trace:7: replay diverged at transaction #0 (the trace's read "
+                             "with status ok holds 0 bytes, the firmware read 2)",
+                             0),
+            0u)
+      << rp.error();
+  Record s;
+  s.kind = Kind::kSpi;
+  s.clock_hz = 1000000;
+  s.tx = {0x80, 0x00};
+  Trace ts;
+  ts.records.push_back(s);
+  Replay rs(ts, "mem.trace");
+  std::uint8_t rx[2] = {0xee, 0xee};
+  EXPECT_EQ(rs.spi().transfer(0, s.tx.data(), rx, 2, 1000000), hal::Status::kDiverged);
 }
 
 TEST(Trace, GarbledBytesNeverCrash) {

@@ -107,22 +107,28 @@ hal::Status Replay::SpiPort::transfer(std::uint8_t cs, const std::uint8_t* tx, s
   got.tx = tx ? std::vector<std::uint8_t>(tx, tx + len) : std::vector<std::uint8_t>(len, 0);
   const Record* exp = r_.take(got);
   if (!exp) return r_.failure_status();
-  if (rx && exp->status == hal::Status::kOk) {
-    if (exp->rx.size() == len) {
-      std::copy(exp->rx.begin(), exp->rx.end(), rx);
-    } else {
-      std::fill(rx, rx + len, std::uint8_t{0});
-    }
-  }
+  if (exp->status == hal::Status::kOk && !r_.served_data(*exp, len)) return r_.failure_status();
+  if (rx && exp->status == hal::Status::kOk) std::copy(exp->rx.begin(), exp->rx.end(), rx);
   return exp->status;
+}
+
+bool Replay::served_data(const Record& exp, std::size_t len) {
+  if (exp.rx.size() == len) return true;
+  // parse_trace() refuses such a record; a trace built in memory may still hold one.
+  diverged_ = true;
+  std::ostringstream o;
+  o << source_ << ":" << exp.line << ": replay diverged at transaction #" << (next_ - 1)
+    << " (the trace's read with status ok holds " << exp.rx.size() << " bytes, the firmware read "
+    << len << "): " << describe(exp);
+  error_ = o.str();
+  return false;
 }
 
 hal::Status Replay::I2cPort::serve_read(const Record& got, std::uint8_t* data, std::size_t len) {
   const Record* exp = r_.take(got);
   if (!exp) return r_.failure_status();
-  if (data && exp->status == hal::Status::kOk && exp->rx.size() == len) {
-    std::copy(exp->rx.begin(), exp->rx.end(), data);
-  }
+  if (exp->status == hal::Status::kOk && !r_.served_data(*exp, len)) return r_.failure_status();
+  if (data && exp->status == hal::Status::kOk) std::copy(exp->rx.begin(), exp->rx.end(), data);
   return exp->status;
 }
 

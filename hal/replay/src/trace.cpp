@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace bracelet::hal::replay {
@@ -259,12 +260,20 @@ bool parse_trace(const std::string& text, const std::string& source, Trace& out,
   };
   enum class Part { kVersion, kHeader, kRecords, kAfterEnd } part = Part::kVersion;
   std::uint64_t last_t = 0;
+  // The monotonic clock: clock-now values never decrease, nor the edge times on one GPIO line (an
+  // edge may precede the last clock-now read: it was queued before the wait began).
+  std::uint64_t last_now = 0;
+  std::size_t last_now_line = 0;
+  std::map<std::uint32_t, std::pair<std::uint64_t, std::size_t>> last_edge;  // line: time, line_no
   while (pos < text.size()) {
     const std::size_t nl = text.find('\n', pos);
     ++line_no;
     if (nl == std::string::npos) {
       return fail("truncated: the last line has no newline (\"" +
                   text.substr(pos, std::min<std::size_t>(40, text.size() - pos)) + "\")");
+    }
+    if (nl - pos > kMaxTraceLineBytes) {
+      return fail("line longer than " + std::to_string(kMaxTraceLineBytes) + " bytes");
     }
     std::string line = text.substr(pos, nl - pos);
     pos = nl + 1;
@@ -426,6 +435,37 @@ bool parse_trace(const std::string& text, const std::string& source, Trace& out,
         r.rx.size() != r.rx_len) {
       return fail("i2c read of " + std::to_string(r.rx_len) + " bytes holds " +
                   std::to_string(r.rx.size()));
+    }
+    // A read that succeeded holds what was read; one that failed holds nothing.
+    const bool reads =
+        r.kind == Kind::kSpi || r.kind == Kind::kI2cRead || r.kind == Kind::kI2cWriteRead;
+    const std::size_t want = r.kind == Kind::kSpi ? r.tx.size() : r.rx_len;
+    if (reads && r.status == hal::Status::kOk && r.rx.size() != want) {
+      return fail(std::string(kn->name) + " with status ok holds no data (\"-\"): the " +
+                  std::to_string(want) + " bytes read are missing");
+    }
+    if (reads && r.status != hal::Status::kOk && !r.rx.empty()) {
+      return fail(std::string(kn->name) + " with status " + hal::to_string(r.status) +
+                  " holds read data (\"-\" expected)");
+    }
+    if (r.kind == Kind::kClockNow) {
+      if (r.value_us < last_now) {
+        return fail("clock-now value " + std::to_string(r.value_us) +
+                    " is before the one at line " + std::to_string(last_now_line) + " (" +
+                    std::to_string(last_now) + "): the clock goes backwards");
+      }
+      last_now = r.value_us;
+      last_now_line = line_no;
+    }
+    if (r.kind == Kind::kGpioWait && r.status == hal::Status::kOk) {
+      const auto it = last_edge.find(r.target);
+      if (it != last_edge.end() && r.value_us < it->second.first) {
+        return fail("gpio-wait edge time " + std::to_string(r.value_us) + " on line " +
+                    std::to_string(r.target) + " is before that line's edge at line " +
+                    std::to_string(it->second.second) + " (" + std::to_string(it->second.first) +
+                    "): the clock goes backwards");
+      }
+      last_edge[r.target] = {r.value_us, line_no};
     }
     out.records.push_back(std::move(r));
   }

@@ -2,8 +2,9 @@
 // (same kind, target, clock, bytes written, lengths, GPIO edge and timeout, sleep duration); reads
 // are answered with the recorded bytes and the recorded status. The first call that does not match
 // stops the replay: it and every later call return hal::Status::kDiverged, and error() names the
-// transaction index, the trace line, what the trace expected and what the firmware did. Calls after
-// the last record return kEndOfTrace. finish_report() lists records left over.
+// transaction index, the trace line, what the trace expected and what the firmware did; so does a
+// read whose record has status ok but not the bytes asked for (never a buffer left unwritten).
+// Calls after the last record return kEndOfTrace. finish_report() lists records left over.
 #pragma once
 
 #include <cstddef>
@@ -86,6 +87,8 @@ class Replay {
     Replay& r_;
   };
 
+  /// A record with status ok must hold the `len` bytes read; otherwise the replay diverges.
+  bool served_data(const Record& exp, std::size_t len);
   hal::Status failure_status() const {
     return diverged_ ? hal::Status::kDiverged : hal::Status::kEndOfTrace;
   }

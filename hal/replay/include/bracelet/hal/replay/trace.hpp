@@ -19,6 +19,9 @@ namespace bracelet::hal::replay {
 /// The format version this code writes and the only one it reads.
 inline constexpr int kFormatVersion = 1;
 
+/// Longest line the reader takes [bytes]: an SPI line of the longest DW1000 frame is under 700.
+inline constexpr std::size_t kMaxTraceLineBytes = 1 << 16;
+
 enum class Kind : std::uint8_t {
   kSpi,           ///< spi CS CLOCK_HZ TX RX STATUS
   kI2cWrite,      ///< i2c-w ADDR DATA STATUS
@@ -78,8 +81,9 @@ std::string format_trace(const Trace& t);
 
 /// Parses a trace. On failure returns false and sets `error` to "<source>:<line>: <what is wrong>"
 /// (bad version line, unknown keyword, wrong field count, bad hex, a length that does not match, a
-/// status name it does not know, times going backwards, a truncated last line). Never throws on
-/// malformed input.
+/// read with status ok and no data, a status name it does not know, record times, clock-now values
+/// or a GPIO line's edge times going backwards, a line longer than kMaxTraceLineBytes, a truncated
+/// last line). Never throws on malformed input.
 bool parse_trace(const std::string& text, const std::string& source, Trace& out,
                  std::string& error);
 
