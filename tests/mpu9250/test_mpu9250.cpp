@@ -226,9 +226,25 @@ TEST_P(DriverTest, StuckData) {
   EXPECT_EQ(got[2], mpu::Status::kOk);
   EXPECT_EQ(got[3], mpu::Status::kStuckData);
   EXPECT_EQ(got[5], mpu::Status::kStuckData);
+  // Flagged until two reads in a row change (one change may be a reset's zeros).
   bench->model().faults().stuck = false;
   ASSERT_EQ(wait(), hal::Status::kOk);
+  EXPECT_EQ(drv->read(s), mpu::Status::kStuckData);
+  ASSERT_EQ(wait(), hal::Status::kOk);
   EXPECT_EQ(drv->read(s), mpu::Status::kOk);
+  // Re-initialising does not clear it.
+  bench->model().faults().stuck = true;
+  mpu::Status last = mpu::Status::kOk;
+  for (int k = 0; k < 5; ++k) {
+    ASSERT_EQ(wait(), hal::Status::kOk);
+    last = drv->read(s);
+  }
+  ASSERT_EQ(last, mpu::Status::kStuckData);
+  ASSERT_EQ(drv->recover(), mpu::Status::kOk);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(wait(), hal::Status::kOk);
+    EXPECT_EQ(drv->read(s), mpu::Status::kStuckData) << k;
+  }
 }
 
 TEST_P(DriverTest, SaturationInjectedAndNatural) {
@@ -431,7 +447,7 @@ TEST(ImuNode, FaultStatusesAreCountedApart) {
   b.start(10000);
   ASSERT_EQ(node.tick(), app::TickResult::kSample);
   b.model().faults().saturate = true;
-  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  EXPECT_EQ(node.tick(), app::TickResult::kNoSample);  // full scale: not used
   b.model().faults().saturate = false;
   b.model().faults().mag_overflow = true;
   EXPECT_EQ(node.tick(), app::TickResult::kSample);
@@ -444,7 +460,98 @@ TEST(ImuNode, FaultStatusesAreCountedApart) {
   EXPECT_EQ(c.saturated, 1u);
   EXPECT_EQ(c.mag_overflow, 1u);
   EXPECT_EQ(c.bus_faults, 1u);
-  EXPECT_EQ(c.samples, 4u);
+  EXPECT_EQ(c.samples, 3u);
+}
+
+}  // namespace
+
+namespace {
+
+// A chip whose output registers freeze for good. Re-initialising it (every 10 failed ticks) once
+// reset the stuck detector, so 710 of 1000 ticks passed the frozen sample on as good data.
+TEST(ImuNode, AStuckChipStaysFlaggedAcrossReinitialisations) {
+  Mpu9250Bench b;
+  b.set_samples(samples(1200), 100.0);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuNode<float> node(d, b.gpio(), b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  for (int k = 0; k < 50; ++k) ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  b.model().faults().stuck = true;
+  int good = 0, ticks = 0;
+  while (ticks < 1000 && node.counters().ticks < 1150) {
+    const app::TickResult r = node.tick();
+    ASSERT_NE(r, app::TickResult::kStopped);
+    good += r == app::TickResult::kSample;
+    ++ticks;
+  }
+  // The first stuck_after_reads - 1 identical reads cannot be told from a chip at rest.
+  EXPECT_LE(good, mpu::Config{}.stuck_after_reads - 1) << "of " << ticks << " stuck ticks";
+  EXPECT_GE(node.counters().recoveries, 90u);
+  EXPECT_GE(node.counters().stuck, 900u);
+  b.model().faults().stuck = false;  // changing data again: good at once
+  node.tick();
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+}
+
+// A sample at full scale is not a measurement of the motion (the axis clipped): not used, counted.
+TEST(ImuNode, ASaturatedSampleIsCountedAndNotUsed) {
+  Mpu9250Bench b;
+  b.set_samples(samples(50), 100.0);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuNode<double> node(d, b.gpio(), b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  const app::ImuNodeCounters before = node.counters();
+  const auto q = node.q_nav_body();
+  b.model().faults().saturate = true;
+  EXPECT_EQ(node.tick(), app::TickResult::kNoSample);
+  EXPECT_EQ(node.last_read_status(), mpu::Status::kSaturated);
+  EXPECT_EQ(node.q_nav_body(), q);  // the filter did not see it
+  b.model().faults().saturate = false;
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  EXPECT_EQ(node.counters().saturated, before.saturated + 1);
+  EXPECT_EQ(node.counters().samples, before.samples + 1);
+  EXPECT_EQ(node.counters().recoveries, 0u);  // a range overrun is not a chip fault
+}
+
+/// Passes the bench's GPIO through, but answers edge number `at` with time `t_edge_us`.
+struct EdgeTimeAt : hal::Gpio {
+  hal::Gpio& in;
+  int at;
+  std::uint64_t t_edge_us;
+  int n = 0;
+  EdgeTimeAt(hal::Gpio& g, int a, std::uint64_t t) : in(g), at(a), t_edge_us(t) {}
+  hal::Status set(std::uint32_t l, bool v) override { return in.set(l, v); }
+  hal::Status get(std::uint32_t l, bool& v) override { return in.get(l, v); }
+  hal::Status wait_edge(std::uint32_t l, hal::Edge e, std::uint32_t to, std::uint64_t& t) override {
+    const hal::Status s = in.wait_edge(l, e, to, t);
+    if (++n == at && s == hal::Status::kOk) t = t_edge_us;
+    return s;
+  }
+};
+
+// A live clock that steps back (a driver bug, a misconfigured clock) never makes the loop's time
+// go back or wrap: the time is held, the step counted.
+TEST(ImuNode, AnEdgeTimeGoingBackwardsIsHeldAndCounted) {
+  Mpu9250Bench b;
+  b.set_samples(samples(40), 100.0);
+  EdgeTimeAt gpio(b.gpio(), 20, 1);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuNode<float> node(d, gpio, b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  std::uint64_t last = 0;
+  int samples_seen = 0;
+  while (node.tick() != app::TickResult::kStopped) {
+    EXPECT_GE(node.t_us(), last) << "tick " << node.counters().ticks;
+    last = node.t_us();
+    ++samples_seen;
+  }
+  EXPECT_EQ(node.counters().clock_backwards, 1u);
+  EXPECT_EQ(node.counters().samples, 40u);
 }
 
 }  // namespace

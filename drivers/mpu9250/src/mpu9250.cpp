@@ -1,5 +1,7 @@
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 
+#include <cmath>
+
 namespace bracelet::drivers::mpu9250 {
 
 namespace {
@@ -117,9 +119,9 @@ Status Mpu9250::init_mag() {
 }
 
 Status Mpu9250::init() {
+  // The stuck detector (last_motion_, identical_reads_) is kept: a chip whose registers froze stays
+  // flagged through re-initialisations until it delivers changing data.
   initialised_ = false;
-  have_last_motion_ = false;
-  identical_reads_ = 0;
   who_am_i_ = 0;
   mag_wia_ = 0;
   Status st;
@@ -160,16 +162,20 @@ void Mpu9250::convert(const std::uint8_t* imu, const std::uint8_t* mag, Sample& 
   // imu: INT_STATUS, ACCEL_X/Y/Z (H, L), TEMP (H, L), GYRO_X/Y/Z (H, L).
   const float acc_scale = kStandardGravity_m_s2 / accel_lsb_per_g(config_.accel_range);
   const float gyr_scale = kDegToRad / gyro_lsb_per_dps(config_.gyro_range);
+  // The full scales in SI: a calibrated value at or beyond them is no measurement either.
+  const float acc_fs = 32768.0f * acc_scale, gyr_fs = 32768.0f * gyr_scale;
   out.flags = 0;
   if (!(imu[0] & bits::kIntStatusRawDataRdy)) out.flags |= kSampleNotNew;
   for (int i = 0; i < 3; ++i) {
     out.raw_acc[i] = be16(imu + 1 + 2 * i);
     out.raw_gyr[i] = be16(imu + 9 + 2 * i);
-    if (at_full_scale(out.raw_acc[i])) out.flags |= kSampleAccSaturated;
-    if (at_full_scale(out.raw_gyr[i])) out.flags |= kSampleGyrSaturated;
     out.acc_m_s2[i] = (static_cast<float>(out.raw_acc[i]) * acc_scale - cal_.accel_offset_m_s2[i]) *
                       cal_.accel_scale[i];
     out.gyr_rad_s[i] = static_cast<float>(out.raw_gyr[i]) * gyr_scale - cal_.gyro_bias_rad_s[i];
+    if (at_full_scale(out.raw_acc[i]) || !(std::fabs(out.acc_m_s2[i]) < acc_fs))
+      out.flags |= kSampleAccSaturated;
+    if (at_full_scale(out.raw_gyr[i]) || !(std::fabs(out.gyr_rad_s[i]) < gyr_fs))
+      out.flags |= kSampleGyrSaturated;
   }
   out.raw_temp = be16(imu + 7);
   out.temp_c = static_cast<float>(out.raw_temp) / kTempLsbPerDegC + kTempOffsetDegC;
@@ -220,10 +226,23 @@ Status Mpu9250::read(Sample& out) {
     }
   }
   have_last_motion_ = true;
-  identical_reads_ = same ? static_cast<std::uint16_t>(identical_reads_ + 1) : 0;
-  if (config_.stuck_after_reads > 0 && identical_reads_ + 1 >= config_.stuck_after_reads) {
-    out.flags |= kSampleStuck;
+  if (!same) {
+    identical_reads_ = 0;
+    if (changes_in_a_row_ < 2) ++changes_in_a_row_;
+  } else {
+    if (identical_reads_ < 0xFFFF) ++identical_reads_;  // saturates: stuck for 11 min stays stuck
+    changes_in_a_row_ = 0;
   }
+  if (config_.stuck_after_reads == 0) {
+    stuck_ = false;
+  } else if (identical_reads_ + 1 >= config_.stuck_after_reads) {
+    stuck_ = true;
+  } else if (changes_in_a_row_ >= 2) {
+    // Two changes in a row: live data again. One is not enough: a re-initialised chip's output
+    // registers read zeros until its first sample, a change from the frozen values.
+    stuck_ = false;
+  }
+  if (stuck_) out.flags |= kSampleStuck;
 
   if (out.flags & kSampleNotNew) return Status::kNoNewData;
   if (out.flags & kSampleStuck) return Status::kStuckData;

@@ -50,7 +50,7 @@ TickResult ImuNode<T>::tick() {
   } else {
     filter_.update(gyr, acc, mag);
   }
-  ++counters_.samples;
+  count_saturating(counters_.samples);
   return TickResult::kSample;
 }
 

@@ -8,8 +8,12 @@
 // a read that fails (bus error, NACK, timeout, stuck data) gives no sample; after
 // `recover_after_failed_ticks` failed ticks in a row (a missed edge counts as failed even when the
 // poll found a sample: a chip that reset itself still samples, with its configuration lost) the
-// driver is re-initialised. Saturated samples are used (counted); a magnetometer overflow makes
-// the magnetometer invalid for that sample only.
+// driver is re-initialised (the driver keeps a stuck chip flagged through that, until its data
+// changes). A sample with an accelerometer or gyro axis at full scale is not used (counted: the
+// axis clipped, its true value is unknown; not a chip fault, so no recovery); a magnetometer
+// overflow makes the magnetometer invalid for that sample only. The tick time never goes back: an
+// edge or poll time before the previous tick's is held at that (counted), so a stepping clock never
+// makes a time difference wrap. Counters saturate instead of wrapping.
 #pragma once
 
 #include <cstdint>
@@ -28,7 +32,12 @@ struct ImuUnitParams {
   std::uint16_t recover_after_failed_ticks = 10;
 };
 
-/// What a loop counted since init (all monotonic).
+/// Adds one, holding at the largest value instead of wrapping to zero.
+inline void count_saturating(std::uint32_t& n) {
+  if (n != 0xFFFFFFFFu) ++n;
+}
+
+/// What a loop counted since init (all monotonic, saturating).
 struct ImuNodeCounters {
   std::uint32_t ticks = 0;              ///< ticks that did not stop
   std::uint32_t samples = 0;            ///< samples that reached the filter (or initialised it)
@@ -37,10 +46,11 @@ struct ImuNodeCounters {
   std::uint32_t no_new_data = 0;        ///< reads with no new sample (after a missed edge)
   std::uint32_t bus_faults = 0;         ///< reads failed: NACK, timeout, bus error
   std::uint32_t stuck = 0;              ///< reads flagged stuck
-  std::uint32_t saturated = 0;          ///< samples with an axis at full scale (used)
+  std::uint32_t saturated = 0;          ///< samples with an axis at full scale (not used)
   std::uint32_t mag_overflow = 0;       ///< samples with a magnetometer overflow (mag not used)
   std::uint32_t recoveries = 0;         ///< driver re-initialisations that succeeded
   std::uint32_t recovery_failures = 0;  ///< ... that failed
+  std::uint32_t clock_backwards = 0;    ///< edge or poll times before the previous tick's (held)
 };
 
 enum class ImuRead : std::uint8_t {
@@ -80,6 +90,7 @@ class ImuUnit {
   drivers::mpu9250::Status last_read_ = drivers::mpu9250::Status::kNotInitialised;
   std::uint16_t failed_in_a_row_ = 0;
   std::uint64_t t_us_ = 0;
+  bool have_time_ = false;  ///< t_us_ holds a tick's time (the hold of a clock step needs one)
   bool edge_ok_ = false;
 };
 

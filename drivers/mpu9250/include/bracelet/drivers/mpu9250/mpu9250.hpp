@@ -64,7 +64,9 @@ struct Config {
   /// Wait after each AK8963 operation (through the I2C master on SPI, or mode changes) [us].
   std::uint32_t mag_op_delay_us = 10000;
   /// This many consecutive reads with identical accel and gyro bytes count as stuck data
-  /// (a live sensor's noise changes the low bits every sample). 0 disables the check.
+  /// (a live sensor's noise changes the low bits every sample). The state survives init() and
+  /// recover(): a stuck chip stays flagged until two reads in a row differ from the one before
+  /// (the first read after a reset differs: zeros). 0 disables the check.
   std::uint16_t stuck_after_reads = 25;
 };
 
@@ -91,7 +93,8 @@ enum class Status : std::uint8_t {
   kNoNewData,       ///< INT_STATUS says no new sample since the last read (sample is stale)
   kStuckData,       ///< accel and gyro bytes identical for Config::stuck_after_reads reads
   kMagOverflow,     ///< AK8963 ST2 HOFL: magnetic sensor overflow, the mag sample is invalid
-  kSaturated,       ///< an accel or gyro axis at full scale (the sample is delivered, clipped)
+  kSaturated,  ///< an accel or gyro axis at full scale (raw +-32767/-32768, or calibrated at or
+               ///< beyond the configured range): the sample is delivered, flagged, clipped
 };
 
 constexpr const char* to_string(Status s) {
@@ -197,7 +200,9 @@ class Mpu9250 {
   float asa_[3] = {1.0f, 1.0f, 1.0f};
   hal::Status last_bus_status_ = hal::Status::kOk;
   std::uint8_t last_motion_[12] = {};
-  std::uint16_t identical_reads_ = 0;
+  std::uint16_t identical_reads_ = 0;  ///< saturating
+  std::uint8_t changes_in_a_row_ = 0;  ///< reads that differed from the one before, up to 2
+  bool stuck_ = false;                 ///< flagged until two changes in a row
   bool have_last_motion_ = false;
 };
 
