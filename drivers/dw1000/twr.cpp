@@ -47,6 +47,8 @@ const char* to_string(RangeStatus s) {
       return "watchdog";
     case RangeStatus::kDriverError:
       return "driver-error";
+    case RangeStatus::kImplausible:
+      return "implausible";
   }
   return "unknown";
 }
@@ -208,8 +210,15 @@ void TwrTag::on_frame(const std::uint8_t* data, std::size_t len, std::uint64_t r
     end_exchange(RangeStatus::kBadTimestamps);
     return;
   }
+  // A negative time of flight (a Report with a wrong t3, say) or one beyond the room is no range.
+  const double range_m = ticks_to_m(tof);
+  if (!(range_m >= 0.0 && range_m <= params_.max_range_m)) {
+    ++counters_.implausible;
+    end_exchange(RangeStatus::kImplausible);
+    return;
+  }
   a.valid = true;
-  a.range_m = ticks_to_m(tof);
+  a.range_m = range_m;
   a.ss_range_m = ticks_to_m(ss_twr_tof_ticks(ts_));
   a.ts = ts_;
   end_exchange(RangeStatus::kOk);

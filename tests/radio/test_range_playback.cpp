@@ -24,15 +24,24 @@ TEST(RangePlayback, GivenRangesComeBackWithinQuantisation) {
                                                        {300.0, 0.01, 5.5, 2.0}}};
   double worst = 0.0;
   double t = 1717961953.4387;  // UNIX seconds, as in rcv_uwb
+  int implausible = 0;
   for (const auto& c : cases) {
     const PlayedRound r = pb.ranging_round_from_ranges(t, c);
     for (std::size_t k = 0; k < 4; ++k) {
+      if (c[k] < 0) {  // the tag's firmware takes no negative time of flight for a range
+        EXPECT_FALSE(r.ranges[k].valid) << c[k];
+        EXPECT_EQ(r.ranges[k].status, dw1000::RangeStatus::kImplausible) << c[k];
+        ++implausible;
+        continue;
+      }
       ASSERT_TRUE(r.ranges[k].valid) << c[k];
       worst = std::max(worst, std::abs(r.ranges[k].range_m - c[k]));
       EXPECT_NEAR(r.ranges[k].range_m, c[k], 0.005) << c[k];
     }
     t += 0.1;
   }
+  EXPECT_EQ(implausible, 2);
+  EXPECT_EQ(pb.tag_counters().implausible, 2u);
   std::printf("[ playback ] worst |computed - given| %.4f m\n", worst);
   EXPECT_EQ(pb.tag_counters().tx_stamp_mismatch, 0u);
   EXPECT_TRUE(pb.sim().model_errors().empty());
@@ -82,8 +91,9 @@ TEST(RangePlayback, RealRcvUwbRangesPlayThrough) {
     std::getline(ss, range, ',');
     const double r = std::stod(range);
     const PlayedRound out = pb.ranging_round_from_ranges(t, {r, kNaN, kNaN, kNaN});
-    ASSERT_TRUE(out.ranges[0].valid) << path << " row " << n + 2;
-    worst = std::max(worst, std::abs(out.ranges[0].range_m - r));
+    // The recording's few negative ranges (its outliers) come back as implausible gaps.
+    ASSERT_EQ(out.ranges[0].valid, r >= 0) << path << " row " << n + 2 << ": " << r;
+    if (r >= 0) worst = std::max(worst, std::abs(out.ranges[0].range_m - r));
     t += 0.1;
     ++n;
   }

@@ -105,6 +105,38 @@ TEST(TwrSim, DeadAnchorLeavesAGapNeverAStaleRange) {
   EXPECT_GE(sim->tag().counters().gaps, 1u);
 }
 
+// A time of flight that comes out negative (here a link whose timing says -1.5 m, as a Report with
+// a wrong t3 does) or beyond 1 km is no range: marked invalid, counted, never handed on as valid.
+TEST(TwrSim, NegativeOrFarRangesAreImplausibleNotValid) {
+  std::string err;
+  auto sim = make_world(WorldSpec{}, err);
+  ASSERT_TRUE(sim) << err;
+  sim->link(1).use_range_override = true;
+  sim->link(1).range_override_m = -1.5;
+  sim->link(3).use_range_override = true;
+  sim->link(3).range_override_m = 1500.0;
+  dw1000::RangingRound r;
+  ASSERT_TRUE(sim->run_round(r));
+  EXPECT_TRUE(r.anchors[0].valid);
+  EXPECT_TRUE(r.anchors[2].valid);
+  for (int k : {1, 3}) {
+    EXPECT_FALSE(r.anchors[k].valid) << k;
+    EXPECT_EQ(r.anchors[k].status, dw1000::RangeStatus::kImplausible) << k;
+    EXPECT_EQ(r.anchors[k].range_m, 0.0) << k;
+  }
+  EXPECT_EQ(sim->tag().counters().implausible, 2u);
+  EXPECT_EQ(sim->tag().counters().ranges_ok, 2u);
+  // Just inside the bound, and close to zero, are ranges.
+  sim->link(1).range_override_m = 0.05;
+  sim->link(3).range_override_m = 999.0;
+  sim->run_until(sim->now() + 0.1);
+  ASSERT_TRUE(sim->run_round(r));
+  EXPECT_TRUE(r.anchors[3].valid);
+  EXPECT_NEAR(r.anchors[3].range_m, 999.0, 0.01);
+  EXPECT_EQ(sim->tag().counters().implausible, 2u);
+  EXPECT_STREQ(dw1000::to_string(dw1000::RangeStatus::kImplausible), "implausible");
+}
+
 TEST(TwrSim, ReceiveErrorsAreCountedAndRecovered) {
   WorldSpec w;
   for (auto& l : w.links) {

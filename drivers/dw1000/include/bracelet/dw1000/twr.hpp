@@ -14,9 +14,10 @@
 // The single-sided estimate (Tround1 - Treply1) / 2 is reported beside it as a diagnostic.
 //
 // One round = one exchange with each anchor in turn. An anchor that does not answer leaves a gap
-// (valid = false with the reason), never the previous round's range. Both roles are non-blocking
-// state machines: step() handles the pending radio events and returns; the 100 Hz loop (or the IRQ)
-// calls it.
+// (valid = false with the reason), never the previous round's range; so does a range that comes
+// out negative or beyond TagParams::max_range_m (kImplausible, counted). Both roles are
+// non-blocking state machines: step() handles the pending radio events and returns; the 100 Hz loop
+// (or the IRQ) calls it.
 #pragma once
 
 #include <cstddef>
@@ -59,6 +60,7 @@ enum class RangeStatus : std::uint8_t {
   kBadTimestamps,  ///< intervals out of range: exchange discarded
   kWatchdog,       ///< the exchange outlived exchange_timeout_us
   kDriverError,    ///< SPI/GPIO failure
+  kImplausible,    ///< the DS-TWR range is negative or beyond TagParams::max_range_m
 };
 const char* to_string(RangeStatus s);
 
@@ -90,6 +92,7 @@ struct TwrCounters {
   std::uint32_t rx_errors = 0;          ///< RX errors and timeouts seen by the role
   std::uint32_t tx_stamp_mismatch = 0;  ///< delayed TX stamp differed from the predicted one
   std::uint32_t driver_errors = 0;
+  std::uint32_t implausible = 0;  ///< tag: ranges negative or beyond max_range_m (discarded)
   std::uint32_t rejected[kRejectCount] = {};
   std::uint32_t rejected_total() const {
     std::uint32_t n = 0;
@@ -112,6 +115,10 @@ struct TagParams {
   std::uint32_t exchange_timeout_us = 5000;
   /// Events handled per step() at most (keeps step() bounded).
   std::size_t max_events_per_step = 8;
+  /// Longest range taken as one [m]; a longer one, like a negative one, is kImplausible. 1 km:
+  /// far beyond a DW1000 link's reach (about 300 m line of sight at 6.8 Mbps), so no real range is
+  /// lost, and a corrupted timestamp (up to 2^31 ticks, 10 000 km) is caught.
+  double max_range_m = 1000.0;
 };
 
 class TwrTag {
