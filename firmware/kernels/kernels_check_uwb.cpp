@@ -3,6 +3,7 @@
 #include "bracelet/kernels/fixed.hpp"
 #include "bracelet/kernels/uwb_bias.hpp"
 #include "bracelet/kernels/uwb_ekf.hpp"
+#include "bracelet/kernels/uwb_geometry.hpp"
 #include "bracelet/kernels/uwb_multilateration.hpp"
 #include "bracelet/kernels/uwb_range_model.hpp"
 #include "bracelet/kernels/uwb_update.hpp"
@@ -26,4 +27,9 @@ template UwbMultilatResult<double> uwb_multilat_check(const Vec3<double>*, const
 template UwbMultilatResult<float> uwb_multilat_check(const Vec3<float>*, const float*, int);
 template UwbMultilatResult<fx::fixed_t> uwb_multilat_check(const Vec3<fx::fixed_t>*,
                                                            const fx::fixed_t*, int);
+// The geometry check is floating point only (uwb_geometry.hpp).
+template UwbGeometryResult<double> uwb_anchor_geometry(const Vec3<double>*, int,
+                                                       const UwbGeometryParams<double>&);
+template UwbGeometryResult<float> uwb_anchor_geometry(const Vec3<float>*, int,
+                                                      const UwbGeometryParams<float>&);
 }  // namespace bracelet::kernels

@@ -1,4 +1,5 @@
 target_sources(bracelet_hostsim PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/anchor_check.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/rcv_data.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/uwb_run.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/range_source.cpp
