@@ -27,7 +27,9 @@ const char kUwbRcvHelp[] =
     "Prints the RMSE against the optical reference (x, y, z, horizontal, 3D) over the rows after\n"
     "the first 15 s (the calibration segment), and what happened to the ranges (used,\n"
     "down-weighted, rejected). The filters start at the reference position of the first range\n"
-    "(the known take-off point).\n"
+    "(the known take-off point). A negative recorded range is a gap (no time of flight is\n"
+    "negative). Exit 1 for bad input (the message names file:line), an anchor file without rows,\n"
+    "coincident or collinear anchors (coplanar ones: a warning), or no row to evaluate.\n"
     "  --filter  robust (default) or paper (eq. 22-26, no bias, no gating)\n"
     "  --source  ds-twr (default): each range played through the virtual anchors and the tag's\n"
     "            DS-TWR computation on virtual DW1000s (host-sim/radio); direct: recorded range\n"
@@ -110,6 +112,7 @@ void print_stats(const UwbRunStats& s) {
       "\n  ranges %d: applied %d (down-weighted %d), rejected %d, invalid %d, before init %d",
       s.ranges, s.applied, s.downweighted, s.rejected, s.invalid, s.not_initialised);
   if (s.superseded > 0) std::printf(", superseded %d", s.superseded);
+  if (s.invalid_ranges > 0) std::printf(", negative (skipped) %d", s.invalid_ranges);
   if (s.source_gaps > 0) std::printf(", source gaps %d", s.source_gaps);
   if (s.source_max_diff_m > 0) {
     std::printf(", max |source - recorded| %.4f m", s.source_max_diff_m);
@@ -267,9 +270,20 @@ int cmd_uwb_rcv(int argc, char** argv) {
               opt.filter == UwbFilterKind::kRobust ? "robust" : "paper", opt.source_name.c_str(),
               seq.anchors_m.size(), seq.ranges.size());
   print_stats(res.stats);
+  if (seq.negative_ranges > 0) {
+    std::printf("  %zu negative recorded ranges taken as gaps (the first at %s)\n",
+                seq.negative_ranges, seq.first_negative.c_str());
+  }
   if (!write_rows(out, res)) return 1;
   if (!diag.empty() && !write_diag(diag, res)) return 1;
   std::printf("  wrote %zu rows to %s\n", res.rows.size(), out.c_str());
+  if (res.stats.n_eval == 0) {
+    std::fprintf(stderr,
+                 "uwb-rcv: %s: no estimate to compare with the reference (no position after the "
+                 "first %.0f s within a pose gap of %.2f s): no RMSE\n",
+                 seq_dir.c_str(), opt.calib_s, opt.ref_max_gap_s);
+    return 1;
+  }
   return res.stats.finite ? 0 : 1;
 }
 
@@ -337,7 +351,11 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
                   ("sequence" + std::to_string(k)).c_str(), name, s.n_eval, s.rmse_x, s.rmse_y,
                   s.rmse_z, s.rmse_h, s.rmse_3d, s.max_h_err, s.rejected, s.downweighted, s.off_1m,
                   s.off_1m_full_weight, s.finite ? "" : " NON-FINITE");
-      all_ok = all_ok && s.finite;
+      if (s.n_eval == 0) {
+        std::fprintf(stderr, "eval-uwb-rcv: %s, %s: no estimate to compare with the reference\n",
+                     dir.c_str(), name);
+      }
+      all_ok = all_ok && s.finite && s.n_eval > 0;
     }
   }
   std::printf(

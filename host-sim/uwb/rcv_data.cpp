@@ -1,12 +1,14 @@
 #include "uwb/rcv_data.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <sstream>
+
+#include "io/cli.hpp"
+#include "io/csv.hpp"
+#include "io/text_file.hpp"
+#include "uwb/anchor_check.hpp"
 
 namespace bracelet::hostsim {
 namespace {
@@ -34,22 +36,47 @@ std::vector<std::string> split(const std::string& s, char sep) {
 }
 
 bool parse_double(const std::string& s, double& v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(v);
+  return parse_number(s.c_str(), v);
 }
 
 bool parse_int(const std::string& s, int& v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const long l = std::strtol(s.c_str(), &end, 10);
-  if (errno != 0 || end != s.c_str() + s.size() || l < -2147483647L || l > 2147483647L) {
-    return false;
-  }
+  long l = 0;
+  if (!parse_integer(s.c_str(), l) || l < -2147483647L || l > 2147483647L) return false;
   v = static_cast<int>(l);
+  return true;
+}
+
+// A fixed-width field of an ISO date-time: exactly `n` decimal digits.
+bool parse_digits(const std::string& s, std::size_t at, std::size_t n, int& v) {
+  v = 0;
+  for (std::size_t i = at; i < at + n; ++i) {
+    if (s[i] < '0' || s[i] > '9') return false;
+    v = v * 10 + (s[i] - '0');
+  }
+  return true;
+}
+
+int days_in_month(int y, int m) {
+  static const int kDays[12] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+  return m == 2 && leap ? 29 : kDays[m - 1];
+}
+
+// The whole file as lines (read bounded, io/text_file.hpp; each line at most kMaxCsvLineBytes).
+bool read_lines(const std::string& path, std::vector<std::string>& lines, std::string& error) {
+  std::string text;
+  if (!read_text_file(path, text, error)) return false;
+  std::istringstream in(text);
+  std::string line;
+  lines.clear();
+  while (std::getline(in, line)) {
+    if (line.size() > kMaxCsvLineBytes) {
+      error = path + ":" + std::to_string(lines.size() + 1) + ": line longer than " +
+              std::to_string(kMaxCsvLineBytes) + " bytes";
+      return false;
+    }
+    lines.push_back(std::move(line));
+  }
   return true;
 }
 
@@ -77,17 +104,13 @@ struct Columns {
 template <typename F>
 bool read_csv(const std::string& path, const std::vector<std::string>& required, Columns& cols,
               std::string& error, F row) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  std::string line;
-  if (!std::getline(in, line)) {
+  std::vector<std::string> lines;
+  if (!read_lines(path, lines, error)) return false;
+  if (lines.empty()) {
     error = path + ":1: empty file, expected a header";
     return false;
   }
-  cols.names = split(line, ',');
+  cols.names = split(lines[0], ',');
   for (const std::string& r : required) {
     if (cols.index(r) < 0) {
       error = path + ":1: header lacks column '" + r + "'";
@@ -95,7 +118,8 @@ bool read_csv(const std::string& path, const std::vector<std::string>& required,
     }
   }
   int n = 1;
-  while (std::getline(in, line)) {
+  for (std::size_t li = 1; li < lines.size(); ++li) {
+    const std::string& line = lines[li];
     ++n;
     const std::string where = path + ":" + std::to_string(n);
     if (trim(line).empty()) {
@@ -136,17 +160,13 @@ bool field_time(const std::vector<std::string>& f, const Columns& c, const std::
 // anchor.yaml: "anchorK:" blocks, each with "- position:" followed by "data: [x, y, z]".
 bool load_anchor_yaml(const std::string& path, std::vector<Eigen::Vector3d>& anchors,
                       std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  std::string line;
+  std::vector<std::string> lines;
+  if (!read_lines(path, lines, error)) return false;
   int n = 0;
   int current = -1;  // anchor number of the open block
   bool want_position = false;
   std::vector<std::pair<int, Eigen::Vector3d>> found;
-  while (std::getline(in, line)) {
+  for (const std::string& line : lines) {
     ++n;
     const std::string t = trim(line);
     const std::string where = path + ":" + std::to_string(n);
@@ -210,24 +230,25 @@ bool load_anchor_yaml(const std::string& path, std::vector<Eigen::Vector3d>& anc
     error = path + ": " + std::to_string(anchors.size()) + " anchor positions, need at least 3";
     return false;
   }
-  return true;
+  return check_anchor_geometry(anchors, path, error);
 }
 
 }  // namespace
 
 bool parse_iso_utc(const std::string& s, double& unix_s) {
-  // YYYY-MM-DD HH:MM:SS[.ffffff]
+  // YYYY-MM-DD HH:MM:SS[.ffffff], every field its digits only, the day one the month has.
   if (s.size() < 19 || s[4] != '-' || s[7] != '-' || (s[10] != ' ' && s[10] != 'T') ||
       s[13] != ':' || s[16] != ':') {
     return false;
   }
   int y = 0, mo = 0, d = 0, h = 0, mi = 0, se = 0;
-  if (!parse_int(s.substr(0, 4), y) || !parse_int(s.substr(5, 2), mo) ||
-      !parse_int(s.substr(8, 2), d) || !parse_int(s.substr(11, 2), h) ||
-      !parse_int(s.substr(14, 2), mi) || !parse_int(s.substr(17, 2), se)) {
+  if (!parse_digits(s, 0, 4, y) || !parse_digits(s, 5, 2, mo) || !parse_digits(s, 8, 2, d) ||
+      !parse_digits(s, 11, 2, h) || !parse_digits(s, 14, 2, mi) || !parse_digits(s, 17, 2, se)) {
     return false;
   }
-  if (mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || se > 60 || y < 1970) {
+  // No leap second (23:59:60): UNIX time has none, the next second would come before it.
+  if (y < 1970 || mo < 1 || mo > 12 || d < 1 || d > days_in_month(y, mo) || h > 23 || mi > 59 ||
+      se > 59) {
     return false;
   }
   double frac = 0.0;
@@ -254,6 +275,7 @@ bool load_rcv_sequence(const std::string& dir, RcvSequence& out, std::string& er
     Columns c;
     int address = -1;
     double last_t = -1e300;
+    std::size_t rows = 0;
     const bool ok = read_csv(
         path, {"Time", "Address", "Range", "Rxpower", "Position X", "Position Y", "Position Z"}, c,
         error, [&](const std::vector<std::string>& f, const std::string& where) {
@@ -284,10 +306,18 @@ bool load_rcv_sequence(const std::string& dir, RcvSequence& out, std::string& er
             return false;
           }
           last_t = r.t_s;
+          // No time of flight is negative: the radio's fault, kept as an invalid range (a gap).
+          r.valid = r.range_m >= 0.0;
+          if (!r.valid && out.negative_ranges++ == 0) out.first_negative = where;
           out.ranges.push_back(r);
+          ++rows;
           return true;
         });
     if (!ok) return false;
+    if (rows == 0) {
+      error = path + ": no ranges (a header and no rows)";
+      return false;
+    }
   }
   std::stable_sort(out.ranges.begin(), out.ranges.end(),
                    [](const RcvRange& a, const RcvRange& b) { return a.t_s < b.t_s; });

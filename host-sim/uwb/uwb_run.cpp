@@ -49,6 +49,7 @@ std::vector<double> estimate_bias(const RcvSequence& seq, const UwbRunOptions& o
   std::vector<double> first(n, std::numeric_limits<double>::quiet_NaN());
   std::vector<kernels::UwbBiasEstimator<double>> est(n);
   for (const RcvRange& r : seq.ranges) {
+    if (!r.valid) continue;
     const size_t k = static_cast<size_t>(r.anchor);
     if (std::isnan(first[k])) first[k] = r.t_s;
     if (r.t_s > first[k] + opt.calib_s) continue;
@@ -155,6 +156,10 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
   for (size_t ri = 0; ri < seq.ranges.size(); ++ri) {
     const RcvRange& r = seq.ranges[ri];
     double range = r.range_m;
+    if (!r.valid) {  // a negative recorded range: a gap, whatever the source
+      ++st.invalid_ranges;
+      continue;
+    }
     if (o.source && !o.source(r, range)) {
       ++st.source_gaps;
       continue;

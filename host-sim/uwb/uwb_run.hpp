@@ -68,6 +68,7 @@ struct UwbRangeDiagRow {
 
 struct UwbRunStats {
   int ranges = 0;                  ///< ranges offered to the filter
+  int invalid_ranges = 0;          ///< recorded ranges that are negative (RcvRange::valid), gaps
   int source_gaps = 0;             ///< ranges the source did not deliver
   double source_max_diff_m = 0.0;  ///< largest |source range - recorded range| [m]
   int applied = 0;                 ///< used by an update (full or reduced weight)

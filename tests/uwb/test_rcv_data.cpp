@@ -71,6 +71,14 @@ TEST(RcvTime, IsoDateTimeReadAsUtc) {
   EXPECT_FALSE(hs::parse_iso_utc("2024-06-09 19:39:13.", t));
   EXPECT_FALSE(hs::parse_iso_utc("2024-06-09 19:39:13.4x", t));
   EXPECT_FALSE(hs::parse_iso_utc("2024/06/09 19:39:13", t));
+  // A day the month does not have was once read as the next month's (2024-02-31 = March 2).
+  for (const char* bad :
+       {"2024-02-31 10:00:00", "2023-02-29 10:00:00", "2100-02-29 10:00:00", "2024-04-31 10:00:00",
+        "2024-06-00 10:00:00", "2024-06-09 24:00:00", "2024-06-09 23:59:60", "+024-06-09 10:00:00",
+        "2024-+6-09 10:00:00", "2024-06- 9 10:00:00", "1969-12-31 23:59:59"})
+    EXPECT_FALSE(hs::parse_iso_utc(bad, t)) << bad;
+  EXPECT_TRUE(hs::parse_iso_utc("2000-02-29 10:00:00", t));  // 2000 is a leap year
+  EXPECT_TRUE(hs::parse_iso_utc("2024-12-31 23:59:59", t));
 }
 
 TEST_F(RcvFiles, LoadsAGoodSequence) {
@@ -129,6 +137,58 @@ TEST_F(RcvFiles, BadYamlAndGtAndMissingFiles) {
   EXPECT_NE(load_error().find("anchor_4.csv: cannot open"), std::string::npos);
   write("anchor_4.csv", "Time,Address\n");
   EXPECT_NE(load_error().find("anchor_4.csv:1: header lacks column 'Range'"), std::string::npos);
+}
+
+TEST_F(RcvFiles, NumbersAreStrictDecimal) {
+  write("anchor_2.csv",
+        std::string(kHeader) +
+            "2024-06-09 19:39:13.438740,82,0x1.8p0,-62.67,0.05,-0.004,0.076,0,0,0,1\n");
+  EXPECT_NE(load_error().find("anchor_2.csv:2: column 'Range': '0x1.8p0' is not a finite number"),
+            std::string::npos);
+  write("anchor_2.csv", std::string(kHeader) +
+                            "2024-06-09 19:39:13.438740,82,inf,-62.67,0.05,-0.004,0.076,0,0,0,1\n");
+  EXPECT_NE(load_error().find("anchor_2.csv:2: column 'Range'"), std::string::npos);
+  write("anchor_2.csv", kHeader);
+  write("anchor.yaml",
+        std::string(kYaml).replace(std::string(kYaml).find("0.7, 0.8"), 3, "0x0.b3p0"));
+  EXPECT_NE(load_error().find("anchor.yaml:3: position needs three finite numbers"),
+            std::string::npos);
+}
+
+// An anchor file with a header and no rows once gave "RMSE over 0 rows: 0.000" and exit 0.
+TEST_F(RcvFiles, AnAnchorFileWithoutRowsIsAnError) {
+  write("anchor_2.csv", kHeader);
+  EXPECT_EQ(load_error(), (dir_ / "anchor_2.csv").string() + ": no ranges (a header and no rows)");
+}
+
+// No time of flight is negative: such a recorded range is kept, marked invalid, counted.
+TEST_F(RcvFiles, ANegativeRangeIsInvalidAndCounted) {
+  write("anchor_3.csv",
+        std::string(kHeader) +
+            "2024-06-09 19:39:13.438740,83,-1.5,-62.67,0.05,-0.004,0.076,0,0,0,1\n"
+            "2024-06-09 19:39:13.538740,83,1.47,-62.67,0.05,-0.004,0.076,0,0,0,1\n");
+  hs::RcvSequence s;
+  std::string err;
+  ASSERT_TRUE(hs::load_rcv_sequence(dir_.string(), s, err)) << err;
+  EXPECT_EQ(s.negative_ranges, 1u);
+  EXPECT_EQ(s.first_negative, (dir_ / "anchor_3.csv").string() + ":2");
+  int invalid = 0;
+  for (const hs::RcvRange& r : s.ranges) invalid += !r.valid && r.range_m == -1.5 ? 1 : 0;
+  EXPECT_EQ(invalid, 1);
+}
+
+TEST_F(RcvFiles, CollinearOrCoincidentAnchorsAreAnErrorNamingTheFile) {
+  const std::string yaml = (dir_ / "anchor.yaml").string();
+  write("anchor.yaml",
+        "anchor1:\n  - position:\n      data: [0, 0, 1]\nanchor2:\n  - position:\n      data: [1, "
+        "0, 1]\nanchor3:\n  - position:\n      data: [2, 0, 1]\nanchor4:\n  - position:\n      "
+        "data: [3, 0, 1]\n");
+  EXPECT_EQ(load_error().rfind(yaml + ": anchors collinear (RMS spread 1.12 m", 0), 0u);
+  write("anchor.yaml",
+        "anchor1:\n  - position:\n      data: [1, 1, 1]\nanchor2:\n  - position:\n      data: [1, "
+        "1, 1]\nanchor3:\n  - position:\n      data: [1, 1, 1]\nanchor4:\n  - position:\n      "
+        "data: [1, 1, 1]\n");
+  EXPECT_EQ(load_error().rfind(yaml + ": anchors coincident", 0), 0u);
 }
 
 TEST(RcvReal, Sequence1LoadsWithTheExpectedRows) {
