@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "io/csv.hpp"
+#include "uwb/anchor_check.hpp"
 
 namespace bracelet::hostsim {
 
@@ -190,7 +191,9 @@ bool read_anchors(const std::string& path, std::vector<RecAnchor>& out, std::str
     error = path + ": " + std::to_string(out.size()) + " anchors, at least 4 needed";
     return false;
   }
-  return true;
+  std::vector<Eigen::Vector3d> p;
+  for (const RecAnchor& a : out) p.push_back(a.p_nav_m);
+  return check_anchor_geometry(p, path, error);
 }
 
 bool read_reference(const std::string& path, std::vector<RecRefRow>& out, std::string& error) {
@@ -253,6 +256,34 @@ bool json_positive(const Json& obj, const std::string& key, const std::string& c
   return true;
 }
 
+// arm.json's numbers against the body they describe (segment lengths 0.05-1 m, a unit or tag at
+// most 0.5 m from its joint or unit, the shoulder within 1 km of the origin): a length of 1e300
+// gave an infinite RMSE. The error names the file and the key.
+bool check_arm_ranges(const kernels::ArmParams<double>& a, const std::string& path,
+                      std::string& error) {
+  auto bad = [&](const std::string& key, const std::string& value, const char* range) {
+    error = path + ": '" + key + "' = " + value + " is outside " + range;
+    return false;
+  };
+  for (const auto& [key, v] :
+       {std::pair<const char*, double>{"upper_arm_length_m", a.upper_arm_length_m},
+        {"forearm_length_m", a.forearm_length_m}})
+    if (!(v >= 0.05 && v <= 1.0)) return bad(key, fmt(v), "0.05..1 m");
+  const std::pair<const char*, const Eigen::Vector3d*> offsets[] = {
+      {"units.upper_arm.offset_m", &a.upper_arm.offset_m},
+      {"units.upper_arm.tag_offset_m", &a.upper_arm.tag_offset_m},
+      {"units.forearm.offset_m", &a.forearm.offset_m},
+      {"units.forearm.tag_offset_m", &a.forearm.tag_offset_m}};
+  auto vec = [](const Eigen::Vector3d& v) {
+    return "[" + fmt(v.x()) + ", " + fmt(v.y()) + ", " + fmt(v.z()) + "]";
+  };
+  for (const auto& [key, v] : offsets)
+    if (!(v->norm() <= 0.5)) return bad(key, vec(*v), "a length of 0.5 m");
+  if (!(a.shoulder_nav_m.norm() <= 1000.0))
+    return bad("shoulder_nominal_m", vec(a.shoulder_nav_m), "1 km of the origin");
+  return true;
+}
+
 bool read_arm(const std::string& path, Recording& rec, std::string& error) {
   Json j;
   if (!Json::parse_file(path, j, error)) return false;
@@ -282,6 +313,7 @@ bool read_arm(const std::string& path, Recording& rec, std::string& error) {
         !json_vec3(*u, "tag_offset_m", ctx, m.tag_offset_m, error))
       return false;
   }
+  if (!check_arm_ranges(a, path, error)) return false;
   rec.arm_extra = Json::object();
   for (const auto& kv : j.members()) {
     if (kv.first != "shoulder_nominal_m" && kv.first != "upper_arm_length_m" &&
