@@ -296,10 +296,10 @@ int main(int argc, char** argv) {
   const auto& c = sum.counters;
   std::fprintf(stderr,
                "bracelet: %s; ticks %u, samples %u, missed data-ready %u, bus faults %u, "
-               "recoveries %u%s%s\n",
+               "stuck %u, saturated %u, clock steps back %u, recoveries %u%s%s\n",
                sum.stopped_by_request ? "stopped by signal" : "loop ended", c.ticks, c.samples,
-               c.missed_data_ready, c.bus_faults, c.recoveries, recording ? "; trace " : "",
-               recording ? record_path.c_str() : "");
+               c.missed_data_ready, c.bus_faults, c.stuck, c.saturated, c.clock_backwards,
+               c.recoveries, recording ? "; trace " : "", recording ? record_path.c_str() : "");
   if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
   if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
   return ok && trace_ok ? 0 : 1;

@@ -42,9 +42,12 @@ bool run_imu_node(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::ui
     ++summary.rows;
     if (opt.out) {
       const auto& q = node.q_nav_body();
-      std::fprintf(opt.out, "%.2f,%.9f,%.9f,%.9f,%.9f\n",
-                   static_cast<double>(node.t_us() - t0) * 1e-6, static_cast<double>(q(0)),
-                   static_cast<double>(q(1)), static_cast<double>(q(2)), static_cast<double>(q(3)));
+      // ImuUnit never lets the tick time go back (a clock step is held and counted), so the
+      // difference does not wrap; the guard keeps that true whatever the HAL returns.
+      const std::uint64_t dt_us = node.t_us() > t0 ? node.t_us() - t0 : 0;
+      std::fprintf(opt.out, "%.2f,%.9f,%.9f,%.9f,%.9f\n", static_cast<double>(dt_us) * 1e-6,
+                   static_cast<double>(q(0)), static_cast<double>(q(1)), static_cast<double>(q(2)),
+                   static_cast<double>(q(3)));
     }
   }
   summary.counters = node.counters();

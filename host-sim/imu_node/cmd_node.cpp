@@ -171,9 +171,9 @@ void print_counters(const NodeRunResult& r) {
   const auto& c = r.counters;
   std::printf(
       "ticks %u, samples %u, missed data-ready %u, no new data %u, bus faults %u, stuck %u, "
-      "saturated %u, mag overflow %u, recoveries %u\n",
+      "saturated %u, mag overflow %u, clock steps back %u, recoveries %u\n",
       c.ticks, c.samples, c.missed_data_ready, c.no_new_data, c.bus_faults, c.stuck, c.saturated,
-      c.mag_overflow, c.recoveries);
+      c.mag_overflow, c.clock_backwards, c.recoveries);
 }
 
 }  // namespace

@@ -55,7 +55,8 @@ bool run_loop(mpu::Mpu9250& drv, hal::Gpio& gpio, hal::Clock& clock, std::uint32
       first = false;
     }
     if (r == app::TickResult::kSample) {
-      res.t_s.push_back(static_cast<double>(node.t_us() - t0) * 1e-6);
+      // Never wraps: ImuUnit holds a time that went back (counted in counters().clock_backwards).
+      res.t_s.push_back(static_cast<double>(node.t_us() > t0 ? node.t_us() - t0 : 0) * 1e-6);
       const auto& q = node.q_nav_body();
       res.q_nav_body.emplace_back(static_cast<double>(q(0)), static_cast<double>(q(1)),
                                   static_cast<double>(q(2)), static_cast<double>(q(3)));
