@@ -7,7 +7,8 @@ if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux" OR NOT TARGET bracelet_app)
 endif()
 add_library(bracelet_linux_node STATIC config.cpp trace_recorder.cpp node_runner.cpp)
 target_include_directories(bracelet_linux_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(bracelet_linux_node PUBLIC bracelet_app bracelet_hal PRIVATE bracelet_warnings)
+target_link_libraries(bracelet_linux_node PUBLIC bracelet_app bracelet_hal bracelet_hal_text
+                      PRIVATE bracelet_warnings)
 
 # (Arguments of a deferred call are evaluated when it runs, so the folder goes through a property.)
 set_property(GLOBAL PROPERTY BRACELET_LINUX_DIR ${CMAKE_CURRENT_SOURCE_DIR})

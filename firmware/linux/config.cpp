@@ -1,15 +1,15 @@
 #include "bracelet/linux/config.hpp"
 
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
-#include <cstring>
-#include <fstream>
+#include <cstdint>
+#include <cstdio>
 #include <set>
 #include <sstream>
 
 #include "bracelet/app/arm_node.hpp"
 #include "bracelet/app/best_settings.hpp"
+#include "bracelet/hal/text/number.hpp"
+#include "bracelet/hal/text/text_file.hpp"
+#include "bracelet/kernels/uwb_geometry.hpp"
 
 namespace bracelet::linux_node {
 
@@ -22,19 +22,48 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
+// Decimal without a leading zero, or hex with 0x (hal/text): strtoul's base 0 read "017" as 15.
 bool to_ulong(const std::string& v, unsigned long max, unsigned long& out) {
-  if (v.empty() || v[0] == '-' || v[0] == '+') return false;
-  errno = 0;
-  char* end = nullptr;
-  out = std::strtoul(v.c_str(), &end, 0);
-  return errno == 0 && *end == '\0' && out <= max;
+  std::uint64_t x = 0;
+  if (!hal::text::parse_uint_dec_or_hex(v.c_str(), max, x)) return false;
+  out = static_cast<unsigned long>(x);
+  return true;
 }
 
+bool leading_zero(const std::string& v) {
+  return v.size() > 1 && v[0] == '0' && v[1] >= '0' && v[1] <= '9';
+}
+
+// Strict decimal, finite (hal/text): no hex, no inf or nan.
 bool to_double(const std::string& v, double& out) {
-  if (v.empty()) return false;
-  char* end = nullptr;
-  out = std::strtod(v.c_str(), &end);
-  return *end == '\0' && std::isfinite(out);
+  return hal::text::parse_number(v.c_str(), out);
+}
+
+// The [anchors] geometry (kernels/uwb_geometry.hpp): coincident or collinear is an error, coplanar
+// a warning in c.warnings.
+bool check_anchors(NodeConfig& c, const std::string& source, std::string& error) {
+  if (c.anchors.empty()) return true;
+  kernels::Vec3<double> p[NodeConfig::kMaxAnchors];
+  for (std::size_t i = 0; i < c.anchors.size(); ++i) {
+    const double* a = c.anchors[i].p_nav_m;
+    p[i] = kernels::Vec3<double>(a[0], a[1], a[2]);
+  }
+  const kernels::UwbGeometryResult<double> g =
+      kernels::uwb_anchor_geometry<double>(p, static_cast<int>(c.anchors.size()));
+  if (g.status == kernels::UwbGeometry::kOk) return true;
+  char b[200];
+  std::snprintf(b, sizeof b,
+                " (RMS spread %.3g m along their main axis, %.3g m off their best line, %.3g m off "
+                "their best plane): ",
+                g.spread_m[0], g.spread_m[1], g.spread_m[2]);
+  const std::string what = source + ": [anchors]: anchors " + kernels::to_string(g.status) + b +
+                           kernels::uwb_geometry_meaning(g.status);
+  if (g.status == kernels::UwbGeometry::kCoplanar) {
+    c.warnings.push_back(what);
+    return true;
+  }
+  error = what;
+  return false;
 }
 
 }  // namespace
@@ -94,7 +123,10 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
     double d = 0.0;
     auto need_uint = [&](unsigned long max, const char* what) {
       if (to_ulong(v, max, u)) return true;
-      error = at(key) + "'" + v + "' is not " + what;
+      error = at(key) + "'" + v + "' " +
+              (leading_zero(v) ? std::string("has a leading zero (octal to C, decimal to people): "
+                                             "write it in decimal without it, or in hex with 0x")
+                               : "is not " + std::string(what));
       return false;
     };
     auto need_length = [&](double& dst) {
@@ -241,7 +273,9 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
       c.uwb_spi_device = v;
     } else if (section == "anchors") {
       if (!to_ulong(k, 65535, u) || u == 0) {
-        error = at(key) + "an anchor ID is a number 1..65535";
+        error = at(key) +
+                "an anchor ID is a number 1..65535 (decimal without a leading zero, or "
+                "hex with 0x)";
         return false;
       }
       if (!anchor_ids.insert(static_cast<unsigned>(u)).second) {
@@ -320,6 +354,7 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
               " given, node.loop = arm ranges to exactly 4";
       return false;
     }
+    if (!check_anchors(c, source, error)) return false;
     if (c.units == 1 && c.method == "best") {
       error = source + ": node.method: best needs node.units = 2";
       return false;
@@ -356,19 +391,15 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
             " given, ranging needs 4 or more (or none for an IMU-only node)";
     return false;
   }
+  if (!check_anchors(c, source, error)) return false;
   out = c;
   return true;
 }
 
 bool load_config(const std::string& path, NodeConfig& out, std::string& error) {
-  std::ifstream f(path);
-  if (!f) {
-    error = path + ": cannot open (" + std::strerror(errno) + ")";
-    return false;
-  }
-  std::ostringstream s;
-  s << f.rdbuf();
-  return parse_config(s.str(), path, out, error);
+  std::string text;
+  if (!hal::text::read_text_file(path, text, error, kMaxConfigBytes)) return false;
+  return parse_config(text, path, out, error);
 }
 
 }  // namespace bracelet::linux_node

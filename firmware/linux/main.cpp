@@ -227,6 +227,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bracelet: %s\n", err.c_str());
     return 2;
   }
+  for (const std::string& w : cfg.warnings)
+    std::fprintf(stderr, "bracelet: warning: %s\n", w.c_str());
   if (cfg.loop == linux_node::NodeLoop::kArm)
     return run_arm(cfg, config_path, record_path, max_ticks);
 

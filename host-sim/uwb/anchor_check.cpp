@@ -8,39 +8,19 @@ namespace bracelet::hostsim {
 
 AnchorVerdict anchor_geometry_verdict(const std::vector<Eigen::Vector3d>& anchors_nav_m,
                                       const std::string& file, std::string& message) {
-  const kernels::UwbGeometryParams<double> p;
   const kernels::UwbGeometryResult<double> g = kernels::uwb_anchor_geometry<double>(
-      anchors_nav_m.data(), static_cast<int>(anchors_nav_m.size()), p);
-  char b[320];
+      anchors_nav_m.data(), static_cast<int>(anchors_nav_m.size()));
+  message.clear();
+  if (g.status == kernels::UwbGeometry::kOk) return AnchorVerdict::kOk;
+  char b[200];
   std::snprintf(b, sizeof b,
                 " (RMS spread %.3g m along their main axis, %.3g m off their best line, %.3g m off "
-                "their best plane)",
+                "their best plane): ",
                 g.spread_m[0], g.spread_m[1], g.spread_m[2]);
-  const std::string spread = b;
-  switch (g.status) {
-    case kernels::UwbGeometry::kOk:
-      message.clear();
-      return AnchorVerdict::kOk;
-    case kernels::UwbGeometry::kCoplanar:
-      std::snprintf(b, sizeof b,
-                    ": the height above their plane is unobservable (known up to its sign, and "
-                    "weakly near the plane; less than %.3g m off it counts as coplanar)",
-                    p.coplanar_m);
-      message = file + ": anchors coplanar" + spread + b;
-      return AnchorVerdict::kWarning;
-    case kernels::UwbGeometry::kCollinear:
-      message = file + ": anchors collinear" + spread +
-                ": a tag cannot be localised (turning it about their line keeps every range)";
-      return AnchorVerdict::kError;
-    case kernels::UwbGeometry::kCoincident:
-      message = file + ": anchors coincident" + spread +
-                ": a tag cannot be localised (the ranges carry no direction)";
-      return AnchorVerdict::kError;
-    case kernels::UwbGeometry::kInvalid:
-      break;
-  }
-  message = file + ": no finite anchor positions";
-  return AnchorVerdict::kError;
+  message = file + ": anchors " + kernels::to_string(g.status) + b +
+            kernels::uwb_geometry_meaning(g.status);
+  return g.status == kernels::UwbGeometry::kCoplanar ? AnchorVerdict::kWarning
+                                                     : AnchorVerdict::kError;
 }
 
 bool check_anchor_geometry(const std::vector<Eigen::Vector3d>& anchors_nav_m,

@@ -109,7 +109,10 @@ TEST(LinuxConfig, ErrorsNameFileLineAndKey) {
             "node.conf:14: anchors.2: '4.0 0' is not three coordinates x y z [m]");
   EXPECT_EQ(error_of(with_line(14, "1 = 4.0 0 1")), "node.conf:14: anchors.1: given twice");
   EXPECT_EQ(error_of(with_line(14, "01 = 4.0 0 1")),
-            "node.conf:14: anchors.01: anchor 1 given twice");
+            "node.conf:14: anchors.01: an anchor ID is a number 1..65535 (decimal without a "
+            "leading zero, or hex with 0x)");
+  EXPECT_EQ(error_of(with_line(14, "0x1 = 4.0 0 1")),
+            "node.conf:14: anchors.0x1: anchor 1 given twice");
   EXPECT_EQ(error_of(with_line(19, "upper_arm_length_m = 1.5")),
             "node.conf:19: arm.upper_arm_length_m: '1.5' is not a length in (0, 1] m");
   EXPECT_EQ(error_of(with_line(4, "bus = i2c")), "node.conf:4: imu.bus: given twice");
@@ -124,6 +127,76 @@ TEST(LinuxConfig, ErrorsNameFileLineAndKey) {
             "node.conf: missing key gpio.imu_int (the MPU-9250 INT line offset)");
   EXPECT_EQ(error_of(with_line(16, "# three anchors")),
             "node.conf: anchors: 3 given, ranging needs 4 or more (or none for an IMU-only node)");
+}
+
+// Numbers are strict: strtoul's base 0 read `imu_int = 017` as GPIO 15, strtod took hex and inf.
+TEST(LinuxConfig, NumbersAreDecimalOrExplicitHex) {
+  NodeConfig c;
+  std::string err;
+  ASSERT_TRUE(linux_node::parse_config(with_line(8, "imu_int = 0x11"), "node.conf", c, err)) << err;
+  EXPECT_EQ(c.imu_int_offset, 17u);
+  ASSERT_TRUE(linux_node::parse_config(with_line(8, "imu_int = 0"), "node.conf", c, err)) << err;
+  EXPECT_EQ(c.imu_int_offset, 0u);
+  for (const char* bad : {"017", "00", "0017"}) {
+    EXPECT_EQ(error_of(with_line(8, std::string("imu_int = ") + bad)),
+              std::string("node.conf:8: gpio.imu_int: '") + bad +
+                  "' has a leading zero (octal to C, decimal to people): write it in decimal "
+                  "without it, or in hex with 0x");
+  }
+  EXPECT_EQ(error_of(with_line(8, "imu_int = -1")),
+            "node.conf:8: gpio.imu_int: '-1' is not a GPIO line offset 0..1023");
+  EXPECT_EQ(error_of(with_line(5, "spi_mode = 0x")),
+            "node.conf:5: imu.spi_mode: '0x' is not an SPI mode 0..3");
+  for (const char* bad : {"0x0.4p0", "inf", "nan", "0.31m", "1e999"}) {
+    EXPECT_EQ(error_of(with_line(19, std::string("upper_arm_length_m = ") + bad)),
+              std::string("node.conf:19: arm.upper_arm_length_m: '") + bad +
+                  "' is not a length in (0, 1] m");
+  }
+  EXPECT_EQ(error_of(with_line(13, "1 = 0x10 0 2.5")),
+            "node.conf:13: anchors.1: '0x10 0 2.5' is not three coordinates x y z [m]");
+  ASSERT_TRUE(
+      linux_node::parse_config(with_line(19, "upper_arm_length_m = .3"), "node.conf", c, err))
+      << err;
+  EXPECT_DOUBLE_EQ(c.upper_arm_length_m, 0.3);
+}
+
+// Anchors all at one point or on a line once gave exit 0 and a UWB error of 11-128 cm.
+TEST(LinuxConfig, DegenerateAnchorsAreRefusedCoplanarOnesWarned) {
+  auto anchors = [](const char* a, const char* b, const char* c, const char* d) {
+    std::string t = kGood;
+    const std::string from = "[anchors]\n";
+    const auto at = t.find(from) + from.size();
+    const auto end = t.find("[arm]");
+    return t.replace(at, end - at,
+                     std::string("1 = ") + a + "\n2 = " + b + "\n3 = " + c + "\n4 = " + d + "\n");
+  };
+  EXPECT_EQ(error_of(anchors("1 1 1", "1 1 1", "1 1 1", "1 1 1"))
+                .rfind("node.conf: [anchors]: anchors coincident (RMS spread 0 m", 0),
+            0u);
+  const std::string line = error_of(anchors("0 0 1", "1 0 1", "2 0 1", "3 0 1"));
+  EXPECT_EQ(line.rfind("node.conf: [anchors]: anchors collinear (RMS spread 1.12 m along their "
+                       "main axis, 0 m off their best line",
+                       0),
+            0u)
+      << line;
+  EXPECT_NE(line.find("a tag cannot be localised"), std::string::npos) << line;
+  NodeConfig c;
+  std::string err;
+  ASSERT_TRUE(
+      linux_node::parse_config(anchors("0 0 1", "3 0 1", "3 3 1", "0 3 1"), "node.conf", c, err))
+      << err;
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_EQ(c.warnings[0].rfind("node.conf: [anchors]: anchors coplanar", 0), 0u) << c.warnings[0];
+  EXPECT_NE(c.warnings[0].find("the height above their plane is unobservable"), std::string::npos);
+  ASSERT_TRUE(linux_node::parse_config(kGood, "node.conf", c, err)) << err;
+  EXPECT_TRUE(c.warnings.empty());
+}
+
+TEST(LinuxConfig, AFileLargerThanTheLimitIsRefused) {
+  NodeConfig c;
+  std::string err;
+  EXPECT_FALSE(linux_node::load_config("/dev/zero", c, err));
+  EXPECT_EQ(err.rfind("/dev/zero: more than 1048576 bytes", 0), 0u) << err;
 }
 
 TEST(LinuxConfig, MissingFileNamesThePath) {
@@ -368,6 +441,16 @@ TEST(LinuxArmConfig, ErrorsNameFileAndKey) {
         "arm.conf:38: best.range_sigma: '8 cm' is not a number");
   fails(edit("method = best", "method = imu_rk4"),
         "best.girdle: [best] is used with node.method = best only");
+}
+
+TEST(LinuxArmConfig, CollinearAnchorsAreRefused) {
+  std::string arm = kArmGood;
+  arm.replace(arm.find("0x0A03 = 3 0 2.5"), 16, "0x0A03 = 1 1 0.5");
+  arm.replace(arm.find("0x0A04 = 0 3 2.5"), 16, "0x0A04 = 2 2 0.5");
+  NodeConfig c;
+  std::string err;
+  EXPECT_FALSE(linux_node::parse_config(arm, "arm.conf", c, err));
+  EXPECT_EQ(err.rfind("arm.conf: [anchors]: anchors collinear", 0), 0u) << err;
 }
 
 /// The first `seconds` of a simulated trial (every stream cut at the same time).

@@ -50,6 +50,24 @@ constexpr const char* to_string(UwbGeometry g) {
   return "unknown";
 }
 
+/// What a class means for localisation, for messages ("" for kOk).
+constexpr const char* uwb_geometry_meaning(UwbGeometry g) {
+  switch (g) {
+    case UwbGeometry::kOk:
+      return "";
+    case UwbGeometry::kCoplanar:
+      return "the height above their plane is unobservable (known up to its sign, and weakly near "
+             "the plane)";
+    case UwbGeometry::kCollinear:
+      return "a tag cannot be localised (turning it about their line keeps every range)";
+    case UwbGeometry::kCoincident:
+      return "a tag cannot be localised (the ranges carry no direction)";
+    case UwbGeometry::kInvalid:
+      return "no finite anchor positions";
+  }
+  return "";
+}
+
 /// Thresholds on the RMS spreads [m].
 template <typename T>
 struct UwbGeometryParams {

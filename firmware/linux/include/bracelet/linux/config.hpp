@@ -1,6 +1,11 @@
 // Configuration file of the `bracelet` Linux program. INI syntax: `[section]` lines, `key = value`
 // lines, `#` or `;` comments, blank lines. Keys are named `section.key` in messages; every error
 // names the file, the line and the key: "node.conf:7: imu.bus: 'usb' is not spi or i2c".
+// Numbers are strict: integers decimal without a leading zero or hex with 0x ("017" is refused:
+// C reads it as octal 15), real numbers decimal and finite (no hex, inf, nan). The file is at most
+// kMaxConfigBytes (1 MiB). [anchors] go through the geometry check (kernels/uwb_geometry.hpp):
+// coincident or collinear anchors are an error; coplanar ones a warning that the height is
+// unobservable.
 //
 //   [imu]                       the MPU-9250
 //   bus = spi                   spi | i2c                                   (required)
@@ -137,7 +142,14 @@ struct NodeConfig {
   kernels::ArmFusionParams<double> best{};
 
   std::string output_path = "-";
+
+  /// What the file is allowed but should know (coplanar anchors), one message each, naming the
+  /// file; main() prints them on stderr.
+  std::vector<std::string> warnings;
 };
+
+/// Largest configuration file [bytes]; a longer one (or /dev/zero) is an error.
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
 
 /// Parses `text`; `source` names it in messages. False with `error` set at the first problem.
 bool parse_config(const std::string& text, const std::string& source, NodeConfig& out,
