@@ -125,6 +125,8 @@ def pack(path):
     consecutive = True
     last_us = 0
     last_t = 0
+    last_now = 0  # the clock never goes back: clock-now values, each line's edge times
+    last_edge = {}
     prev_tx = {}
     ended = False
     for n in range(i, len(lines)):
@@ -227,10 +229,19 @@ def pack(path):
             out += varint(num(args[2]))
             if st == 0:
                 te = num(args[3])
+                line = num(args[0])
+                if te < last_edge.get(line, 0):
+                    raise PackError(f"{where(lno)}: gpio-wait edge time {te} on line {line} is "
+                                    f"before that line's previous edge ({last_edge[line]})")
+                last_edge[line] = te
                 out += zigzag(te - last_us)
                 last_us = te
         elif kind == "clock-now":
             v = num(args[0])
+            if v < last_now:
+                raise PackError(f"{where(lno)}: clock-now value {v} is before the previous one "
+                                f"({last_now})")
+            last_now = v
             out += bytes([k]) + zigzag(v - last_us)
             last_us = v
         elif kind == "clock-sleep":

@@ -18,3 +18,5 @@ expect_error(no_end "${head}0 clock-sleep 5\n" "no_end.trace: truncated \\(no 'e
 expect_error(back "${head}5 clock-sleep 5\n4 clock-sleep 5\nend 2\n" "back.trace:5: time goes backwards")
 expect_error(version "bracelet-trace 2\n---\nend 0\n" "version.trace:1: not a version 1 trace")
 expect_error(no_dev "bracelet-trace 1\n---\nend 0\n" "no 'device mpu9250' or 'device arm-bench' line")
+expect_error(edge_back "${head}0 gpio-wait 0 rising 100 700 ok\n1 gpio-wait 0 rising 100 1 ok\nend 2\n" "edge_back.trace:5: gpio-wait edge time 1 on line 0 is before that line's previous edge \\(700\\)")
+expect_error(now_back "${head}0 clock-now 700\n1 clock-now 699\nend 2\n" "now_back.trace:5: clock-now value 699 is before the previous one \\(700\\)")

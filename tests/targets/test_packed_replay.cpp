@@ -160,6 +160,40 @@ TEST(PackedReplay, CallsAfterTheLastRecordAreEndOfTrace) {
   EXPECT_NE(std::string(r.error()).find("trace ended after 2 records"), std::string::npos);
 }
 
+// The text reader's rule on the MCU too: a clock-now value or a line's edge time that goes back
+// stops the replay (before, the value was served and the loop's time stepped back).
+TEST(PackedReplay, TimeGoingBackwardsIsADivergence) {
+  // clock-now 10, clock-now 5 (zigzag differences 20 and 9).
+  std::vector<std::uint8_t> now = {'B', 'T', 'P', '1', 0, 0, 0, 0,  2, 0,
+                                   0,   0,   0,   0,   0, 0, 8, 20, 8, 9};
+  PackedReplay r(now.data(), now.size());
+  ASSERT_TRUE(r.valid());
+  EXPECT_EQ(r.clock().now_us(), 10u);
+  EXPECT_EQ(r.clock().now_us(), 10u);  // the last good time, not 5
+  EXPECT_TRUE(r.diverged());
+  EXPECT_NE(std::string(r.error()).find("trace record #1: replay diverged: clock-now value before "
+                                        "the previous one"),
+            std::string::npos)
+      << r.error();
+  // gpio-wait line 0 rising timeout 100 at 700, line 1 at 650 (earlier, another line: fine),
+  // line 0 at 1 (back).
+  std::vector<std::uint8_t> edges = {'B', 'T', 'P', '1', 0,    0,   0, 0, 3,   0,    0,
+                                     0,   0,   0,   0,   0,    7,   0, 0, 100, 0xf8, 0x0a,  // +700
+                                     7,   1,   0,   100, 0x63,                              // -50
+                                     7,   0,   0,   100, 0x91, 0x0a};                       // -649
+  PackedReplay e(edges.data(), edges.size());
+  ASSERT_TRUE(e.valid());
+  std::uint64_t t = 0;
+  EXPECT_EQ(e.gpio().wait_edge(0, hal::Edge::kRising, 100, t), hal::Status::kOk);
+  EXPECT_EQ(t, 700u);
+  EXPECT_EQ(e.gpio().wait_edge(1, hal::Edge::kRising, 100, t), hal::Status::kOk);
+  EXPECT_EQ(t, 650u);
+  EXPECT_EQ(e.gpio().wait_edge(0, hal::Edge::kRising, 100, t), hal::Status::kDiverged);
+  EXPECT_NE(std::string(e.error()).find("edge time before the line's previous edge"),
+            std::string::npos)
+      << e.error();
+}
+
 TEST(PackedReplay, WrongSleepIsADivergence) {
   std::vector<std::uint8_t> blob = {'B', 'T', 'P', '1', 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 9, 7};
   PackedReplay r(blob.data(), blob.size());

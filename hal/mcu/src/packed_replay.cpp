@@ -223,8 +223,34 @@ const PackedReplay::Rec* PackedReplay::take(const Call& c) {
       return nullptr;
     }
   }
+  if (!time_in_order(r)) {
+    fail(r.kind == kClockNow ? "clock-now value before the previous one (the clock goes back)"
+                             : "edge time before the line's previous edge (the clock goes back)",
+         c, &r);
+    return nullptr;
+  }
+  if (r.kind == kClockNow || (r.kind == kGpioWait && r.status == hal::Status::kOk))
+    last_good_us_ = r.value_us;
   ++next_;
   return &r;
+}
+
+bool PackedReplay::time_in_order(const Rec& r) {
+  if (r.kind == kClockNow) {
+    if (have_now_ && r.value_us < last_now_us_) return false;
+    have_now_ = true;
+    last_now_us_ = r.value_us;
+    return true;
+  }
+  if (r.kind != kGpioWait || r.status != hal::Status::kOk) return true;
+  for (std::uint8_t i = 0; i < edge_lines_; ++i) {
+    if (last_edge_[i].line != r.target) continue;
+    if (r.value_us < last_edge_[i].t_us) return false;
+    last_edge_[i].t_us = r.value_us;
+    return true;
+  }
+  if (edge_lines_ < kEdgeLines) last_edge_[edge_lines_++] = {r.target, r.value_us};
+  return true;
 }
 
 hal::Status PackedReplay::SpiPort::transfer(std::uint8_t cs, const std::uint8_t* tx,
@@ -290,7 +316,7 @@ hal::Status PackedReplay::GpioPort::wait_edge(std::uint32_t line, hal::Edge edge
 
 std::uint64_t PackedReplay::ClockPort::now_us() {
   const Rec* r = r_.take({kClockNow, 0, 0, nullptr, 0, 0, 0, 0, 0, 0});
-  return r ? r->value_us : r_.last_us_;
+  return r ? r->value_us : r_.last_good_us_;
 }
 
 void PackedReplay::ClockPort::sleep_us(std::uint32_t us) {

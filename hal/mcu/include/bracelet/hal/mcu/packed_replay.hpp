@@ -4,7 +4,8 @@
 // SPI clock, every byte written, read length, edge and timeout, sleep duration); reads get the
 // recorded bytes and status. The first call that does not match stops the replay: it and every
 // later call return kDiverged and error() names the record (index and text-trace line) and what
-// differed. Calls after the last record return kEndOfTrace. One difference from the host replay:
+// differed; so does a clock-now value or a line's edge time that goes back (the text reader's
+// rule). Calls after the last record return kEndOfTrace. One difference from the host replay:
 // now_us() after the end returns the last time served (the packed form keeps no record times).
 //
 // Packed trace BTP1 (made by toolchain/trace_pack.py from a text trace). Little endian.
@@ -124,6 +125,9 @@ class PackedReplay {
 
   /// Decodes the next record and matches it; nullptr (error set) on a mismatch or at the end.
   const Rec* take(const Call& c);
+  /// The text reader's rule: clock-now values, and each line's successful edge times, never go
+  /// back (the first kEdgeLines lines are tracked; the arm node uses 4).
+  bool time_in_order(const Rec& r);
   bool decode(Rec& r);
   bool get_u8(std::uint8_t& v);
   bool get_varint(std::uint64_t& v);
@@ -183,7 +187,17 @@ class PackedReplay {
   bool diverged_ = false;
   bool exhausted_ = false;
   std::uint32_t next_ = 0;
-  std::uint64_t last_us_ = 0;
+  std::uint64_t last_us_ = 0;       // the time base of the zigzag differences
+  std::uint64_t last_good_us_ = 0;  // the last time served: now_us() after a failure
+  bool have_now_ = false;
+  std::uint64_t last_now_us_ = 0;
+  struct LineTime {
+    std::uint32_t line;
+    std::uint64_t t_us;
+  };
+  static constexpr std::uint8_t kEdgeLines = 8;
+  LineTime last_edge_[kEdgeLines] = {};
+  std::uint8_t edge_lines_ = 0;
   // TX of the last record of each kind (for the repeat bit), indexed by kind.
   const std::uint8_t* last_w_[10] = {};
   std::uint32_t last_wlen_[10] = {};
