@@ -25,7 +25,7 @@ const char kHelp[] =
     "DS-TWR at 10 Hz through the firmware's DW1000 driver and TwrTag/TwrAnchor roles on "
     "register-level\n"
     "DW1000 models. Prints, per anchor, the DS-TWR error and the single-sided TWR error.\n"
-    "  --rounds      rounds to run (default 100)\n"
+    "  --rounds      rounds to run (default 100; at most 100000 with --trace)\n"
     "  --seed        random seed of the medium (default 1)\n"
     "  --tag-ppm     tag clock offset [ppm] (default +20)\n"
     "  --anchor-ppm  anchor clock offsets [ppm]: anchors get -P, +P, -P, +P (default 20)\n"
@@ -98,6 +98,15 @@ int cmd_uwb_sim(int argc, char** argv) {
     std::fprintf(stderr,
                  "uwb-sim: need rounds >= 1, distance > 0, 0 <= loss, nlos <= 1, noise >= 0\n");
     return 2;
+  }
+  // A trace is held in memory until written: about 160 records a round.
+  constexpr int kMaxTracedRounds = 100000;
+  if (!trace_path.empty() && rounds > kMaxTracedRounds) {
+    std::fprintf(stderr,
+                 "uwb-sim: --rounds %d with --trace: more than %d rounds (the trace is held in "
+                 "memory)\n",
+                 rounds, kMaxTracedRounds);
+    return 1;
   }
 
   radio::MediumParams mp;

@@ -41,6 +41,7 @@ TEST(Cli, SampleCountsAreBounded) {
   const std::string out = ::testing::TempDir() + "cli_never_written";
   EXPECT_EQ(run(cmd_synth_orient, {"synth-orient", "--out", out, "--seconds", "1e9"}), 1);
   EXPECT_EQ(run(cmd_synth_orient, {"synth-orient", "--out", out, "--rate", "1e12"}), 1);
+  EXPECT_EQ(run(cmd_uwb_sim, {"uwb-sim", "--rounds", "200000", "--trace", out}), 1);
 }
 
 }  // namespace
