@@ -1,7 +1,7 @@
 #include "io/imu_recording.hpp"
 
 #include <matio.h>
-#include <sys/stat.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "io/csv.hpp"
+#include "io/text_file.hpp"
 
 namespace bracelet::hostsim {
 namespace {
@@ -185,13 +186,187 @@ void count_nonfinite(ImuRecording& rec) {
   }
 }
 
+// ---- The MAT5 layout, checked before matio reads a byte: libmatio sizes its allocations from the
+// file's tags and dimensions (a name length of 2^29 in a 600-byte file cost 2.6 s and 0.5 GB), so
+// every tag must fit in what holds it, a compressed element must unpack to at most 1032 bytes per
+// byte (deflate's limit), and a cell or struct must hold the elements its dimensions promise.
+// (MAT5: a 128-byte header, then data elements, each an 8-byte tag [type, bytes] or a 4-byte
+// "small" tag; miMATRIX (14) holds sub-elements; miCOMPRESSED (15) a zlib stream of one element.)
+
+constexpr std::uint32_t kMiInt8 = 1, kMiInt32 = 5, kMiUint32 = 6, kMiMatrix = 14,
+                        kMiCompressed = 15;
+constexpr int kMatMaxDepth = 16;
+
+struct Mat5Reader {
+  bool swap = false;  // the file's byte order is not this machine's
+
+  std::uint32_t u32(const unsigned char* p) const {
+    const std::uint32_t v =
+        static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+        static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+    return swap ? __builtin_bswap32(v) : v;
+  }
+
+  /// One tag at p (avail bytes left): its type, the data's offset and length, the whole element's
+  /// length (padded to 8 unless `unpadded`). False when it does not fit.
+  bool tag(const unsigned char* p, std::size_t avail, std::uint32_t& type, std::size_t& data_at,
+           std::size_t& data_len, std::size_t& total) const {
+    if (avail < 8) return false;
+    const std::uint32_t t = u32(p);
+    if ((t >> 16) != 0) {  // small data element: 2 bytes type, 2 bytes length, 4 bytes data
+      type = t & 0xFFFFu;
+      data_at = 4;
+      data_len = t >> 16;
+      total = 8;
+      return data_len <= 4;
+    }
+    type = t;
+    data_at = 8;
+    data_len = u32(p + 4);
+    if (data_len > avail - 8) return false;
+    total = type == kMiCompressed
+                ? 8 + data_len
+                : std::min<std::size_t>(avail, 8 + ((data_len + 7) & ~std::size_t{7}));
+    return true;
+  }
+
+  /// The sub-elements of an miMATRIX's data.
+  bool matrix(const unsigned char* p, std::size_t n, int depth, std::string& why) const {
+    if (depth > kMatMaxDepth) return why = "arrays nested too deep", false;
+    std::size_t at = 0;
+    int k = 0;
+    std::uint32_t cls = 0;
+    std::uint64_t elements = 1, field_name_len = 0, fields = 0, nested = 0;
+    while (at < n) {
+      std::uint32_t type = 0;
+      std::size_t d = 0, len = 0, total = 0;
+      if (!tag(p + at, n - at, type, d, len, total))
+        return why = "a tag inside an array runs past it", false;
+      const unsigned char* data = p + at + d;
+      if (k == 0) {  // array flags: class in the low byte
+        if (type != kMiUint32 || len != 8) return why = "an array without its flags", false;
+        cls = u32(data) & 0xFFu;
+      } else if (k == 1) {  // dimensions
+        if (type != kMiInt32 || len % 4 != 0 || len < 8)
+          return why = "an array without its dimensions", false;
+        for (std::size_t i = 0; i < len; i += 4) {
+          const std::uint32_t dim = u32(data + i);
+          if (dim != 0 && elements > (std::uint64_t{1} << 40) / dim)
+            return why = "an array's dimensions multiply past 2^40 elements", false;
+          elements *= dim;
+        }
+      } else if (k == 2) {  // name
+        if (type != kMiInt8) return why = "an array without its name", false;
+      } else if ((cls == 2 || cls == 3) && k == (cls == 3 ? 4 : 3)) {  // struct: field name length
+        if (type != kMiInt32 || len != 4)
+          return why = "a struct without its field name length", false;
+        field_name_len = u32(data);
+      } else if ((cls == 2 || cls == 3) && k == (cls == 3 ? 5 : 4)) {  // struct: field names
+        if (field_name_len == 0 && len != 0) return why = "struct field names of length 0", false;
+        fields = field_name_len ? len / field_name_len : 0;
+      } else if (type == kMiMatrix) {
+        ++nested;
+        if (!matrix(data, len, depth + 1, why)) return false;
+      }
+      at += total;
+      ++k;
+    }
+    if (k < 3) return why = "an array without flags, dimensions and name", false;
+    // A cell array holds one array per element, a struct one per element and field.
+    if (cls == 1 && nested != elements)
+      return why = "a cell array that does not hold its cells", false;
+    if ((cls == 2 || cls == 3) && nested != elements * fields)
+      return why = "a struct that does not hold its fields", false;
+    return true;
+  }
+
+  /// An element at the top level (or unpacked from miCOMPRESSED).
+  bool element(std::uint32_t type, const unsigned char* data, std::size_t len, int depth,
+               std::string& why) const {
+    if (type == kMiMatrix) return matrix(data, len, depth, why);
+    if (type != kMiCompressed) return true;  // other top-level elements: skipped by matio too
+    if (depth > 0) return why = "a compressed element inside a compressed one", false;
+    const std::size_t cap = 1032 * len + 64;
+    std::string out;
+    z_stream z{};
+    if (inflateInit(&z) != Z_OK) return why = "zlib", false;
+    z.next_in = const_cast<Bytef*>(data);
+    z.avail_in = static_cast<uInt>(len);
+    unsigned char buf[1 << 14];
+    int ret = Z_OK;
+    while (ret == Z_OK) {
+      z.next_out = buf;
+      z.avail_out = sizeof buf;
+      ret = inflate(&z, Z_NO_FLUSH);
+      const std::size_t got = sizeof buf - z.avail_out;
+      if (got > cap - out.size()) {
+        inflateEnd(&z);
+        return why = "a compressed element that unpacks past 1032 bytes per byte", false;
+      }
+      out.append(reinterpret_cast<const char*>(buf), got);
+      if (ret == Z_BUF_ERROR && got > 0) ret = Z_OK;  // more output to come
+    }
+    inflateEnd(&z);
+    if (ret != Z_STREAM_END) return why = "a compressed element that does not unpack", false;
+    const auto* u = reinterpret_cast<const unsigned char*>(out.data());
+    std::uint32_t t = 0;
+    std::size_t d = 0, n = 0, total = 0;
+    if (!tag(u, out.size(), t, d, n, total))
+      return why = "a compressed element whose tag runs past its data", false;
+    return element(t, u + d, n, depth + 1, why);
+  }
+};
+
+// The layout check of a MAT5 file's bytes; false with `why` for what does not fit.
+bool mat5_layout_ok(const std::string& bytes, std::string& why) {
+  if (bytes.size() < 128) return why = "shorter than the 128-byte MAT5 header", false;
+  Mat5Reader r;
+  if (bytes[126] == 'M' && bytes[127] == 'I') {
+    r.swap = true;
+  } else if (!(bytes[126] == 'I' && bytes[127] == 'M')) {
+    return why = "no MAT5 byte-order mark (\"IM\" or \"MI\" at byte 126)", false;
+  }
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  std::size_t at = 128;
+  while (at < bytes.size()) {
+    std::uint32_t type = 0;
+    std::size_t d = 0, len = 0, total = 0;
+    if (!r.tag(p + at, bytes.size() - at, type, d, len, total)) {
+      why = "the element at byte " + std::to_string(at) + " runs past the end of the file";
+      return false;
+    }
+    if (!r.element(type, p + at + d, len, 0, why)) {
+      why = "the element at byte " + std::to_string(at) + ": " + why;
+      return false;
+    }
+    at += total;
+  }
+  return true;
+}
+
 bool load_mat(const std::string& path, ImuRecording& out, std::string& error) {
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) {
-    error = path + ": cannot open (" + std::strerror(errno) + ")";
+  std::string file;
+  {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) {
+      error = path + ": cannot open (" + std::strerror(errno) + ")";
+      return false;
+    }
+    char buf[1 << 16];
+    while (f.read(buf, sizeof buf) || f.gcount() > 0) {
+      if (file.size() > kMaxTextBytes) {
+        error = path + ": more than " + std::to_string(kMaxTextBytes) + " bytes";
+        return false;
+      }
+      file.append(buf, static_cast<std::size_t>(f.gcount()));
+    }
+  }
+  std::string why;
+  if (!mat5_layout_ok(file, why)) {
+    error = path + ": not a readable MATLAB 5 file (" + why + ")";
     return false;
   }
-  const auto bytes = static_cast<std::uint64_t>(st.st_size);
+  const auto bytes = static_cast<std::uint64_t>(file.size());
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) {
     error = path + ": cannot open as a MATLAB 5 file";

@@ -245,22 +245,20 @@ TEST(MatRecording, EveryClassButARealNumericMatrixIsRefusedByName) {
 }
 
 TEST(MatRecording, AFieldClaimingMoreDataThanTheFileCanHoldIsRefusedBeforeReading) {
-  // A header that says 10^6 x 3 doubles in a file of a few hundred bytes.
+  // A header that says 9961472 x 3 doubles in a file of about a kilobyte.
   const std::string p = temp_path("claims.mat");
-  write_mat(
-      p,
-      {{"imu_gyr", 1000, 3}, {"imu_acc", 1000, 3}, {"imu_mag", 1000, 3}, {"sampling_rate", 1, 1}});
+  write_mat(p,
+            {{"imu_gyr", 10, 3}, {"imu_acc", 10, 3}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
   std::string bytes;
   {
     std::ifstream f(p, std::ios::binary);
     bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
   }
-  // The first array's dimensions: the int32 pair 1000, 3 after the header (little endian).
-  const std::string dims("\xe8\x03\x00\x00\x03\x00\x00\x00", 8);
+  // The first array's dimensions: the int32 pair 10, 3 (little endian).
+  const std::string dims("\x0a\x00\x00\x00\x03\x00\x00\x00", 8);
   const auto at = bytes.find(dims);
   ASSERT_NE(at, std::string::npos);
   bytes.replace(at, 4, std::string("\x00\x00\x98\x00", 4));  // 9961472 rows
-  bytes.resize(at + 64);                                     // and the data cut off
   {
     std::ofstream f(p, std::ios::binary);
     f << bytes;
@@ -271,6 +269,44 @@ TEST(MatRecording, AFieldClaimingMoreDataThanTheFileCanHoldIsRefusedBeforeReadin
   EXPECT_NE(err.find("claims.mat: field 'imu_gyr' claims 29884416 elements, more than a"),
             std::string::npos)
       << err;
+}
+
+// libmatio sizes its allocations from the file's tags: each tag must fit in what holds it. A name
+// length flipped to 2^29 in a 600-byte file once cost 2.6 s and half a gigabyte inside matio.
+TEST(MatRecording, ATagThatRunsPastItsArrayIsRefusedBeforeMatioReadsIt) {
+  const std::string p = temp_path("tag.mat");
+  write_mat(p,
+            {{"imu_gyr", 10, 3}, {"imu_acc", 10, 3}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
+  std::string bytes;
+  {
+    std::ifstream f(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  // The first array's name sub-element: miINT8 (1), length 7, "imu_gyr".
+  const std::string name("\x01\x00\x00\x00\x07\x00\x00\x00imu_gyr", 15);
+  const auto at = bytes.find(name);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 7] = 0x20;  // length 0x20000007
+  {
+    std::ofstream f(p, std::ios::binary);
+    f << bytes;
+  }
+  ImuRecording r;
+  std::string err;
+  EXPECT_FALSE(load_imu_recording(p, r, err));
+  EXPECT_NE(err.find("tag.mat: not a readable MATLAB 5 file (the element at byte 128: a tag "
+                     "inside an array runs past it)"),
+            std::string::npos)
+      << err;
+  // The name restored but the file cut short: the last element runs past the end.
+  bytes[at + 7] = 0x00;
+  bytes.resize(bytes.size() - 4);
+  {
+    std::ofstream f(p, std::ios::binary);
+    f << bytes;
+  }
+  EXPECT_FALSE(load_imu_recording(p, r, err));
+  EXPECT_NE(err.find("runs past the end of the file"), std::string::npos) << err;
 }
 
 TEST(Resample, ASampleCountBeyondTheLimitIsAnError) {
