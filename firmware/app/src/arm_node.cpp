@@ -1,39 +1,7 @@
 #include "bracelet/app/arm_node.hpp"
 #include "bracelet/app/arm_node_impl.hpp"
 
-#include <cstring>
-
 namespace bracelet::app {
-
-const char* to_string(ArmMethod m) {
-  switch (m) {
-    case ArmMethod::kImuEuler:
-      return "imu_euler";
-    case ArmMethod::kImuRk4:
-      return "imu_rk4";
-    case ArmMethod::kUwb:
-      return "uwb";
-    case ArmMethod::kImuUwb:
-      return "imu_uwb";
-    case ArmMethod::kImuUwbCorrected:
-      return "imu_uwb_corrected";
-    case ArmMethod::kBest:
-      return "best";
-  }
-  return "?";
-}
-
-bool parse_arm_method(const char* name, ArmMethod& m) {
-  if (name == nullptr) return false;
-  for (int i = 0; i < kArmMethodCount; ++i) {
-    const auto c = static_cast<ArmMethod>(i);
-    if (std::strcmp(name, to_string(c)) == 0) {
-      m = c;
-      return true;
-    }
-  }
-  return false;
-}
 
 template class ArmNode<double>;
 template class ArmNode<float>;
