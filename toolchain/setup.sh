@@ -4,6 +4,8 @@
 #
 #   toolchain/setup.sh            host build, tests, host-sim (default)
 #   toolchain/setup.sh --targets  also the cross compilers and QEMU (aarch64, arm-none-eabi)
+#   toolchain/setup.sh --fuzz     also clang and libFuzzer (tests/fuzz/run_fuzz.sh)
+# (options combine: --targets --fuzz)
 #
 # Needs root (or sudo) only when something is missing.
 set -euo pipefail
@@ -29,8 +31,21 @@ target_pkgs=(
   libgpiod-dev:arm64 libusb-1.0-0-dev:arm64 libmatio11:arm64 zlib1g-dev:arm64 liblzma-dev:arm64
 )
 
+fuzz_pkgs=(
+  clang-14 libclang-rt-14-dev   # clang with libFuzzer and the sanitizer runtimes
+)
+
 pkgs=("${host_pkgs[@]}")
-if [[ "${1:-}" == "--targets" ]]; then pkgs+=("${target_pkgs[@]}"); fi
+for opt in "$@"; do
+  case "$opt" in
+    --targets) pkgs+=("${target_pkgs[@]}") ;;
+    --fuzz) pkgs+=("${fuzz_pkgs[@]}") ;;
+    *)
+      echo "setup: unknown option '$opt' (--targets, --fuzz)" >&2
+      exit 2
+      ;;
+  esac
+done
 
 missing=()
 for p in "${pkgs[@]}"; do
