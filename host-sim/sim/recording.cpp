@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bracelet/dw1000/twr.hpp"
 #include "io/csv.hpp"
 #include "uwb/anchor_check.hpp"
 
@@ -154,6 +155,11 @@ bool read_uwb(const std::string& path, const std::vector<RecAnchor>& anchors,
     r.range_m = row[c[2]];
     if (r.range_m < 0) {
       error = where(csv) + "range_m " + fmt(r.range_m) + " is negative";
+      return false;
+    }
+    if (r.range_m > dw1000::TagParams{}.max_range_m) {  // what the DS-TWR tag would take
+      error = where(csv) + "range_m " + fmt(r.range_m) + " is beyond " +
+              fmt(dw1000::TagParams{}.max_range_m) + " m";
       return false;
     }
     out.push_back(r);

@@ -110,4 +110,16 @@ TEST(RecordingChecks, AnchorsOnALineOrAtAPointAreRefusedCoplanarOnesWarned) {
   EXPECT_NE(warned.find("height above their plane is unobservable"), std::string::npos);
 }
 
+// A range beyond what the DS-TWR tag takes (1 km) is no range (1e300 was accepted).
+TEST(RecordingChecks, ARangeBeyondOneKilometreIsRefused) {
+  const std::string dir = folder("range");
+  const std::string path = dir + "/uwb_upper_arm.csv";
+  std::ofstream(path) << "t_s,anchor,range_m\n0,1,1.5\n0.1,2,1e300\n";
+  EXPECT_EQ(read_error(dir), path + ":3: range_m 1e+300 is beyond 1000 m");
+  std::ofstream(path) << "t_s,anchor,range_m\n0,1,1.5\n0.1,2,1000\n";
+  hs::Recording r;
+  std::string err;
+  EXPECT_TRUE(hs::read_recording(dir, r, err)) << err;
+}
+
 }  // namespace
