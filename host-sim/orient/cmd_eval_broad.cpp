@@ -35,7 +35,8 @@ const char kHelp[] =
     "  --beta      one gain for all filters [rad/s] (default: the filters' default, 0.08)\n"
     "  --beta-grid several gains: each filter at each gain; prints the mean total RMSE per gain\n"
     "  --6d        no magnetometer (inclination is the measure that matters then)\n"
-    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate)\n"
+    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate; a trial\n"
+    "              that would then hold more than 10^7 samples is an error)\n"
     "  --best-params name=value,...  overrides of the best filter's parameters (OrientEskfParams,\n"
     "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n";
 

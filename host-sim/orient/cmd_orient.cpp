@@ -22,6 +22,8 @@ const char kOrientHelp[] =
     "IN: a BROAD trial (.mat) or a CSV with columns t_s,gx,gy,gz,ax,ay,az,mx,my,mz (rad/s, m/s^2, "
     "uT).\n"
     "The filter starts from the orientation of the first accelerometer+magnetometer sample.\n"
+    "IN is checked (README.md): .mat fields real numeric matrices of the right shape, numbers\n"
+    "strict decimal, times increasing, at most 10^7 samples; an error names the file and field.\n"
     "  --filter   default madgwick-rk4 (the node's default filter)\n"
     "  --beta     gradient gain [rad/s], default 0.08\n"
     "  --scalar   arithmetic of the kernel, default double\n"
