@@ -170,6 +170,34 @@ std::string replay_note(const NodeHal& h) {
          h.replay_path;
 }
 
+/// What closing a run found: the trace written, the replay followed.
+struct RunEnd {
+  bool trace_ok = true, replay_ok = true;
+  std::string trace_error, replay_error;
+};
+
+/// After a loop (ok: it ran without error): a recording stopped early (signal, --max-ticks) gets
+/// an end-of-trace wait on `int_line`, so that its replay stops there; the trace is closed; a
+/// replay is checked (replay_finished).
+RunEnd end_run(bool ok, bool stopped_early, bool recording, linux_node::TraceRecorder& rec,
+               std::uint32_t int_line, const NodeHal& h) {
+  RunEnd e;
+  if (recording && stopped_early) {
+    rec.end_of_source(int_line, app::ImuUnitParams{}.data_ready_timeout_us);
+  }
+  e.trace_ok = rec.close(e.trace_error);
+  e.replay_ok = replay_finished(h, stopped_early || !ok, e.replay_error);
+  return e;
+}
+
+/// Prints what failed; main's exit code.
+int exit_code(bool ok, const std::string& error, const RunEnd& e) {
+  if (!ok) std::fprintf(stderr, "bracelet: %s\n", error.c_str());
+  if (!e.replay_ok) std::fprintf(stderr, "bracelet: %s\n", e.replay_error.c_str());
+  if (!e.trace_ok) std::fprintf(stderr, "bracelet: %s\n", e.trace_error.c_str());
+  return ok && e.trace_ok && e.replay_ok ? 0 : 1;
+}
+
 /// node.loop = imu on `h`. Exit code as main's.
 int run_imu(const linux_node::NodeConfig& cfg, const std::string& config_path, const NodeHal& h,
             const std::string& record_path, std::uint64_t max_ticks) {
@@ -219,15 +247,9 @@ int run_imu(const linux_node::NodeConfig& cfg, const std::string& config_path, c
   linux_node::RunSummary sum;
   const bool ok = linux_node::run_imu_node(drv, use_gpio, use_clock, kImuIntLine, opt, sum, err);
   if (out != stdout) std::fclose(out);
-  const bool stopped_early =
-      sum.stopped_by_request || (max_ticks > 0 && sum.counters.ticks >= max_ticks);
-  if (recording && stopped_early) {
-    rec.end_of_source(kImuIntLine, app::ImuNodeParams{}.data_ready_timeout_us);
-  }
-  std::string close_err;
-  const bool trace_ok = rec.close(close_err);
-  std::string replay_err;
-  const bool replay_ok = replay_finished(h, stopped_early || !ok, replay_err);
+  const RunEnd end =
+      end_run(ok, sum.stopped_by_request || (max_ticks > 0 && sum.counters.ticks >= max_ticks),
+              recording, rec, kImuIntLine, h);
   const auto& c = sum.counters;
   std::fprintf(stderr,
                "bracelet: %s; ticks %u, samples %u, missed data-ready %u, bus faults %u, "
@@ -236,10 +258,7 @@ int run_imu(const linux_node::NodeConfig& cfg, const std::string& config_path, c
                c.missed_data_ready, c.bus_faults, c.stuck, c.saturated, c.clock_backwards,
                c.recoveries, recording ? "; trace " : "", recording ? record_path.c_str() : "",
                replay_note(h).c_str());
-  if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
-  if (!replay_ok) std::fprintf(stderr, "bracelet: %s\n", replay_err.c_str());
-  if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
-  return ok && trace_ok && replay_ok ? 0 : 1;
+  return exit_code(ok, err, end);
 }
 
 /// node.loop = arm on `h`. Exit code as main's.
@@ -300,14 +319,9 @@ int run_arm(const linux_node::NodeConfig& cfg, const std::string& config_path, c
   const bool ok = linux_node::run_arm_node(hw, cfg.units, use_gpio, use_clock, prm,
                                            cfg.output_format, opt, sum, err);
   if (out != stdout) std::fclose(out);
-  const bool stopped_early = sum.stopped_by_request || (max_ticks > 0 && sum.records >= max_ticks);
-  if (recording && stopped_early) {
-    rec.end_of_source(kArmMpuInt[0], app::ImuUnitParams{}.data_ready_timeout_us);
-  }
-  std::string close_err;
-  const bool trace_ok = rec.close(close_err);
-  std::string replay_err;
-  const bool replay_ok = replay_finished(h, stopped_early || !ok, replay_err);
+  const RunEnd end =
+      end_run(ok, sum.stopped_by_request || (max_ticks > 0 && sum.records >= max_ticks), recording,
+              rec, kArmMpuInt[0], h);
   const app::ArmNodeCounters& c = sum.counters;
   std::fprintf(stderr,
                "bracelet: %s; %s, %d units; ticks %u (%u without a sample of every unit), "
@@ -316,10 +330,7 @@ int run_arm(const linux_node::NodeConfig& cfg, const std::string& config_path, c
                cfg.units, c.ticks, c.ticks_without_sample, c.rounds_done[0], c.rounds_done[1],
                c.uwb_fixes[0], c.uwb_fixes[1], c.filter_faults, recording ? "; trace " : "",
                recording ? record_path.c_str() : "", replay_note(h).c_str());
-  if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
-  if (!replay_ok) std::fprintf(stderr, "bracelet: %s\n", replay_err.c_str());
-  if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
-  return ok && trace_ok && replay_ok ? 0 : 1;
+  return exit_code(ok, err, end);
 }
 
 /// Opens the devices of node.loop = imu. False after printing why (the key and the file named).

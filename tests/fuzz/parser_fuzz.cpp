@@ -110,12 +110,17 @@ bool fuzz_trace(const std::uint8_t* data, std::size_t size) {
   return true;
 }
 
-bool fuzz_csv(const std::uint8_t* data, std::size_t size) {
-  const std::string path = work_dir() + "/in.csv";
+/// The input as an IMU recording file named by `suffix` (the loader picks the reader by it).
+bool load_imu_as(const char* suffix, const std::uint8_t* data, std::size_t size) {
+  const std::string path = work_dir() + "/in" + suffix;
   write_file(path, text_of(data, size));
   hostsim::ImuRecording rec;
   std::string err;
   return verdict(hostsim::load_imu_recording(path, rec, err), err);
+}
+
+bool fuzz_csv(const std::uint8_t* data, std::size_t size) {
+  return load_imu_as(".csv", data, size);
 }
 
 bool fuzz_json(const std::uint8_t* data, std::size_t size) {
@@ -131,11 +136,7 @@ bool fuzz_json(const std::uint8_t* data, std::size_t size) {
 }
 
 bool fuzz_mat(const std::uint8_t* data, std::size_t size) {
-  const std::string path = work_dir() + "/in.mat";
-  write_file(path, text_of(data, size));
-  hostsim::ImuRecording rec;
-  std::string err;
-  return verdict(hostsim::load_imu_recording(path, rec, err), err);
+  return load_imu_as(".mat", data, size);
 }
 
 bool fuzz_rcv_uwb(const std::uint8_t* data, std::size_t size) {

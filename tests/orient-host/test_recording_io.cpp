@@ -244,25 +244,29 @@ TEST(MatRecording, EveryClassButARealNumericMatrixIsRefusedByName) {
   EXPECT_EQ(r.gyr_rad_s[7], Eigen::Vector3d(1, 1, 1));
 }
 
+// A small good .mat (10 samples) as bytes, for tests that damage it.
+std::string small_mat_bytes(const std::string& path) {
+  write_mat(path,
+            {{"imu_gyr", 10, 3}, {"imu_acc", 10, 3}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f << bytes;
+}
+
 TEST(MatRecording, AFieldClaimingMoreDataThanTheFileCanHoldIsRefusedBeforeReading) {
   // A header that says 9961472 x 3 doubles in a file of about a kilobyte.
   const std::string p = temp_path("claims.mat");
-  write_mat(p,
-            {{"imu_gyr", 10, 3}, {"imu_acc", 10, 3}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
-  std::string bytes;
-  {
-    std::ifstream f(p, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  }
+  std::string bytes = small_mat_bytes(p);
   // The first array's dimensions: the int32 pair 10, 3 (little endian).
   const std::string dims("\x0a\x00\x00\x00\x03\x00\x00\x00", 8);
   const auto at = bytes.find(dims);
   ASSERT_NE(at, std::string::npos);
   bytes.replace(at, 4, std::string("\x00\x00\x98\x00", 4));  // 9961472 rows
-  {
-    std::ofstream f(p, std::ios::binary);
-    f << bytes;
-  }
+  write_bytes(p, bytes);
   ImuRecording r;
   std::string err;
   EXPECT_FALSE(load_imu_recording(p, r, err));
@@ -275,22 +279,13 @@ TEST(MatRecording, AFieldClaimingMoreDataThanTheFileCanHoldIsRefusedBeforeReadin
 // length flipped to 2^29 in a 600-byte file once cost 2.6 s and half a gigabyte inside matio.
 TEST(MatRecording, ATagThatRunsPastItsArrayIsRefusedBeforeMatioReadsIt) {
   const std::string p = temp_path("tag.mat");
-  write_mat(p,
-            {{"imu_gyr", 10, 3}, {"imu_acc", 10, 3}, {"imu_mag", 10, 3}, {"sampling_rate", 1, 1}});
-  std::string bytes;
-  {
-    std::ifstream f(p, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  }
+  std::string bytes = small_mat_bytes(p);
   // The first array's name sub-element: miINT8 (1), length 7, "imu_gyr".
   const std::string name("\x01\x00\x00\x00\x07\x00\x00\x00imu_gyr", 15);
   const auto at = bytes.find(name);
   ASSERT_NE(at, std::string::npos);
   bytes[at + 7] = 0x20;  // length 0x20000007
-  {
-    std::ofstream f(p, std::ios::binary);
-    f << bytes;
-  }
+  write_bytes(p, bytes);
   ImuRecording r;
   std::string err;
   EXPECT_FALSE(load_imu_recording(p, r, err));
@@ -301,10 +296,7 @@ TEST(MatRecording, ATagThatRunsPastItsArrayIsRefusedBeforeMatioReadsIt) {
   // The name restored but the file cut short: the last element runs past the end.
   bytes[at + 7] = 0x00;
   bytes.resize(bytes.size() - 4);
-  {
-    std::ofstream f(p, std::ios::binary);
-    f << bytes;
-  }
+  write_bytes(p, bytes);
   EXPECT_FALSE(load_imu_recording(p, r, err));
   EXPECT_NE(err.find("runs past the end of the file"), std::string::npos) << err;
 }
