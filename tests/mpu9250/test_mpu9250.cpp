@@ -534,24 +534,31 @@ struct EdgeTimeAt : hal::Gpio {
 };
 
 // A live clock that steps back (a driver bug, a misconfigured clock) never makes the loop's time
-// go back or wrap: the time is held, the step counted.
-TEST(ImuNode, AnEdgeTimeGoingBackwardsIsHeldAndCounted) {
+// go back or wrap: the time is held, the step counted and flagged for that tick.
+TEST(ImuUnit, AnEdgeTimeGoingBackwardsIsHeldCountedAndFlagged) {
   Mpu9250Bench b;
   b.set_samples(samples(40), 100.0);
   EdgeTimeAt gpio(b.gpio(), 20, 1);
   mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
-  app::ImuNode<float> node(d, gpio, b.clock());
-  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  app::ImuUnit unit(d, gpio, b.clock());
+  ASSERT_EQ(unit.init(), mpu::Status::kOk);
   b.start(10000);
+  app::ImuNodeCounters c;
   std::uint64_t last = 0;
-  int samples_seen = 0;
-  while (node.tick() != app::TickResult::kStopped) {
-    EXPECT_GE(node.t_us(), last) << "tick " << node.counters().ticks;
-    last = node.t_us();
-    ++samples_seen;
+  int held_at = -1, reads = 0, samples_read = 0;
+  for (app::ImuRead r; (r = unit.wait_and_read(c)) != app::ImuRead::kStopped; ++reads) {
+    EXPECT_GE(unit.t_us(), last) << "read " << reads;
+    if (unit.time_held()) {
+      EXPECT_EQ(held_at, -1) << "held twice";
+      held_at = reads;
+      EXPECT_EQ(unit.t_us(), last);  // the previous tick's time, not 1
+    }
+    last = unit.t_us();
+    samples_read += r == app::ImuRead::kSample;
   }
-  EXPECT_EQ(node.counters().clock_backwards, 1u);
-  EXPECT_EQ(node.counters().samples, 40u);
+  EXPECT_EQ(held_at, 19);
+  EXPECT_EQ(c.clock_backwards, 1u);
+  EXPECT_EQ(samples_read, 40);
 }
 
 }  // namespace

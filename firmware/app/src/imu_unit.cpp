@@ -32,7 +32,8 @@ ImuRead ImuUnit::wait_and_read(ImuNodeCounters& c) {
     failed_tick(c);
     t = clock_.now_us();  // poll: INT_STATUS says whether a sample is there
   }
-  if (have_time_ && t < t_us_) {
+  time_held_ = have_time_ && t < t_us_;
+  if (time_held_) {
     count_saturating(c.clock_backwards);
     t = t_us_;
   }

@@ -76,6 +76,8 @@ class ImuUnit {
   std::uint64_t t_us() const { return t_us_; }
   /// True when the last wait saw its edge (false: timed out and polled).
   bool edge_ok() const { return edge_ok_; }
+  /// True when the last wait's time was before the previous tick's and t_us() holds that instead.
+  bool time_held() const { return time_held_; }
   drivers::mpu9250::Status last_read_status() const { return last_read_; }
   const ImuUnitParams& params() const { return params_; }
 
@@ -91,6 +93,7 @@ class ImuUnit {
   std::uint16_t failed_in_a_row_ = 0;
   std::uint64_t t_us_ = 0;
   bool have_time_ = false;  ///< t_us_ holds a tick's time (the hold of a clock step needs one)
+  bool time_held_ = false;
   bool edge_ok_ = false;
 };
 
