@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -486,6 +487,8 @@ TEST(ImuNode, AStuckChipStaysFlaggedAcrossReinitialisations) {
     ++ticks;
   }
   // The first stuck_after_reads - 1 identical reads cannot be told from a chip at rest.
+  std::printf("[ stuck ] %d of %d frozen ticks gave a sample, %u recoveries\n", good, ticks,
+              node.counters().recoveries);
   EXPECT_LE(good, mpu::Config{}.stuck_after_reads - 1) << "of " << ticks << " stuck ticks";
   EXPECT_GE(node.counters().recoveries, 90u);
   EXPECT_GE(node.counters().stuck, 900u);
