@@ -497,8 +497,9 @@ TEST(ImuNode, AStuckChipStaysFlaggedAcrossReinitialisations) {
   EXPECT_EQ(node.tick(), app::TickResult::kSample);
 }
 
-// A sample at full scale is not a measurement of the motion (the axis clipped): not used, counted.
-TEST(ImuNode, ASaturatedSampleIsCountedAndNotUsed) {
+// A gyro at full scale is no measurement of the motion (the axis clipped): the sample is not used,
+// counted (the model's saturate fault clips ACCEL_X and GYRO_Z).
+TEST(ImuNode, ASaturatedGyroSampleIsCountedAndNotUsed) {
   Mpu9250Bench b;
   b.set_samples(samples(50), 100.0);
   mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
@@ -518,6 +519,32 @@ TEST(ImuNode, ASaturatedSampleIsCountedAndNotUsed) {
   EXPECT_EQ(node.counters().saturated, before.saturated + 1);
   EXPECT_EQ(node.counters().samples, before.samples + 1);
   EXPECT_EQ(node.counters().recoveries, 0u);  // a range overrun is not a chip fault
+}
+
+// An accelerometer past full scale (12 g against +-8 g) while the gyro is in range: the sample is
+// kept for its rate, its clipped accelerometer replaced by the last one within range.
+TEST(ImuUnit, AClippedAccelerometerIsReplacedByTheLastOneInRange) {
+  Mpu9250Bench b;
+  auto v = samples(5);
+  v[2].acc_m_s2.z() = 12 * 9.80665;
+  b.set_samples(v, 100.0);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuUnit unit(d, b.gpio(), b.clock());
+  ASSERT_EQ(unit.init(), mpu::Status::kOk);
+  b.start(10000);
+  app::ImuNodeCounters c;
+  for (int k = 0; k < 2; ++k) ASSERT_EQ(unit.wait_and_read(c), app::ImuRead::kSample);
+  const mpu::Sample in_range = unit.sample();
+  ASSERT_EQ(unit.wait_and_read(c), app::ImuRead::kSample);
+  EXPECT_EQ(unit.last_read_status(), mpu::Status::kSaturated);
+  EXPECT_TRUE(unit.sample().flags & mpu::kSampleAccSaturated);
+  EXPECT_FALSE(unit.sample().flags & mpu::kSampleGyrSaturated);
+  EXPECT_EQ(unit.sample().raw_acc[2], 32767);  // what the chip said, kept for logs
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(unit.sample().acc_m_s2[i], in_range.acc_m_s2[i]) << i;
+  EXPECT_NEAR(unit.sample().gyr_rad_s[2], static_cast<float>(v[2].gyr_rad_s.z()), 2e-3f);
+  EXPECT_EQ(c.saturated, 1u);
+  ASSERT_EQ(unit.wait_and_read(c), app::ImuRead::kSample);
+  EXPECT_NEAR(unit.sample().acc_m_s2[2], static_cast<float>(v[3].acc_m_s2.z()), 0.01f);
 }
 
 /// Passes the bench's GPIO through, but answers edge number `at` with time `t_edge_us`.

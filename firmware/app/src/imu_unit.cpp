@@ -7,6 +7,7 @@ namespace mpu = drivers::mpu9250;
 mpu::Status ImuUnit::init() {
   failed_in_a_row_ = 0;
   have_time_ = false;
+  have_acc_ = false;
   last_read_ = imu_.init();
   return last_read_;
 }
@@ -43,10 +44,8 @@ ImuRead ImuUnit::wait_and_read(ImuNodeCounters& c) {
   last_read_ = imu_.read(sample_);
   switch (last_read_) {
     case mpu::Status::kOk:
-      break;
     case mpu::Status::kSaturated:
-      count_saturating(c.saturated);
-      return ImuRead::kNoSample;
+      break;
     case mpu::Status::kMagOverflow:
       count_saturating(c.mag_overflow);
       break;
@@ -63,6 +62,22 @@ ImuRead ImuUnit::wait_and_read(ImuNodeCounters& c) {
       failed_tick(c);
       return ImuRead::kNoSample;
   }
+  // Full scale (the flags, whatever status ranked first): the axis clipped, its value unknown.
+  // A clipped rate cannot be integrated: no sample. A clipped accelerometer is replaced by the
+  // last one within range (held, as a missed sample is; a zero vector, the kernels' "no
+  // measurement", before the first), the flag kept.
+  const bool gyr_full = (sample_.flags & mpu::kSampleGyrSaturated) != 0;
+  const bool acc_full = (sample_.flags & mpu::kSampleAccSaturated) != 0;
+  if (gyr_full || acc_full) count_saturating(c.saturated);
+  if (gyr_full) return ImuRead::kNoSample;
+  for (int i = 0; i < 3; ++i) {
+    if (acc_full) {
+      sample_.acc_m_s2[i] = have_acc_ ? acc_in_range_m_s2_[i] : 0.0f;
+    } else {
+      acc_in_range_m_s2_[i] = sample_.acc_m_s2[i];
+    }
+  }
+  have_acc_ = have_acc_ || !acc_full;
   if (edge_ok_) failed_in_a_row_ = 0;
   return ImuRead::kSample;
 }

@@ -9,9 +9,14 @@
 // `recover_after_failed_ticks` failed ticks in a row (a missed edge counts as failed even when the
 // poll found a sample: a chip that reset itself still samples, with its configuration lost) the
 // driver is re-initialised (the driver keeps a stuck chip flagged through that, until its data
-// changes). A sample with an accelerometer or gyro axis at full scale is not used (counted: the
-// axis clipped, its true value is unknown; not a chip fault, so no recovery); a magnetometer
-// overflow makes the magnetometer invalid for that sample only. The tick time never goes back: an
+// changes). An axis at full scale clipped, its true value is unknown (counted; not a chip fault, so
+// no recovery): a gyro axis makes the tick give no sample (a clipped rate cannot be integrated);
+// an accelerometer axis makes the sample carry the last accelerometer vector within range instead
+// (held, as a missed sample is; flags keep kSampleAccSaturated). Holding rather than zeroing (the
+// kernels' "no measurement"): on BROAD trial 18 (58 samples past 8 g) best's error was 1.35 deg
+// held, 3.41 zeroed, since leaving out only the high side of a fast back-and-forth biases its
+// low-passed specific force. A magnetometer overflow makes the magnetometer invalid for that
+// sample only. The tick time never goes back: an
 // edge or poll time before the previous tick's is held at that (counted), so a stepping clock never
 // makes a time difference wrap. Counters saturate instead of wrapping.
 #pragma once
@@ -46,7 +51,7 @@ struct ImuNodeCounters {
   std::uint32_t no_new_data = 0;        ///< reads with no new sample (after a missed edge)
   std::uint32_t bus_faults = 0;         ///< reads failed: NACK, timeout, bus error
   std::uint32_t stuck = 0;              ///< reads flagged stuck
-  std::uint32_t saturated = 0;          ///< samples with an axis at full scale (not used)
+  std::uint32_t saturated = 0;          ///< samples with an axis at full scale (see the top)
   std::uint32_t mag_overflow = 0;       ///< samples with a magnetometer overflow (mag not used)
   std::uint32_t recoveries = 0;         ///< driver re-initialisations that succeeded
   std::uint32_t recovery_failures = 0;  ///< ... that failed
@@ -94,6 +99,8 @@ class ImuUnit {
   std::uint64_t t_us_ = 0;
   bool have_time_ = false;  ///< t_us_ holds a tick's time (the hold of a clock step needs one)
   bool time_held_ = false;
+  float acc_in_range_m_s2_[3] = {0.0f, 0.0f, 0.0f};  ///< the last accelerometer within range
+  bool have_acc_ = false;
   bool edge_ok_ = false;
 };
 
