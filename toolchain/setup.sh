@@ -5,6 +5,8 @@
 #   toolchain/setup.sh            host build, tests, host-sim (default)
 #   toolchain/setup.sh --targets  also the cross compilers and QEMU (aarch64, arm-none-eabi)
 #   toolchain/setup.sh --browser  also Chromium, for the viewer's browser test (tests/view)
+#   toolchain/setup.sh --fuzz     also clang and libFuzzer (tests/fuzz/run_fuzz.sh)
+# (options combine: --targets --fuzz --browser)
 #
 # Needs root (or sudo) only when something is missing.
 set -euo pipefail
@@ -17,7 +19,7 @@ host_pkgs=(
   libmatio-dev           # MATLAB 5 reader for the BROAD trials
   libgpiod-dev           # GPIO on the Linux SBC (1.6 API on Debian 12)
   libusb-1.0-0-dev       # USB-to-SPI/I2C bridges
-  zlib1g-dev             # gzip traces and CSVs (host-sim/io/text_file.hpp)
+  zlib1g-dev             # gzip traces and CSVs (hal/text/text_file.hpp)
   liblzma-dev            # xz: the bundled node traces
   pybind11-dev python3-dev python3-numpy   # the Python module (python/) and its tests
 )
@@ -33,9 +35,22 @@ target_pkgs=(
 
 browser_pkgs=(chromium)   # headless, for tests/view (no chromium-driver: the CLI suffices)
 
+fuzz_pkgs=(
+  clang-14 libclang-rt-14-dev   # clang with libFuzzer and the sanitizer runtimes
+)
+
 pkgs=("${host_pkgs[@]}")
-if [[ "${1:-}" == "--targets" ]]; then pkgs+=("${target_pkgs[@]}"); fi
-if [[ "${1:-}" == "--browser" ]]; then pkgs+=("${browser_pkgs[@]}"); fi
+for opt in "$@"; do
+  case "$opt" in
+    --targets) pkgs+=("${target_pkgs[@]}") ;;
+    --browser) pkgs+=("${browser_pkgs[@]}") ;;
+    --fuzz) pkgs+=("${fuzz_pkgs[@]}") ;;
+    *)
+      echo "setup: unknown option '$opt' (--targets, --browser, --fuzz)" >&2
+      exit 2
+      ;;
+  esac
+done
 
 missing=()
 for p in "${pkgs[@]}"; do

@@ -8,7 +8,8 @@ endif()
 add_library(bracelet_linux_node STATIC config.cpp config_print.cpp trace_recorder.cpp node_runner.cpp
             calibrate.cpp check.cpp)
 target_include_directories(bracelet_linux_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(bracelet_linux_node PUBLIC bracelet_app bracelet_hal bracelet_hosted PRIVATE bracelet_warnings)
+target_link_libraries(bracelet_linux_node PUBLIC bracelet_app bracelet_hal bracelet_hal_text
+                      bracelet_hosted PRIVATE bracelet_warnings)
 
 # (Arguments of a deferred call are evaluated when it runs, so the folder goes through a property.)
 set_property(GLOBAL PROPERTY BRACELET_LINUX_DIR ${CMAKE_CURRENT_SOURCE_DIR})
@@ -17,7 +18,7 @@ function(bracelet_linux_program)
   if(TARGET bracelet_hal_linux)
     add_executable(bracelet ${dir}/main.cpp ${dir}/hardware.cpp)
     target_link_libraries(bracelet PRIVATE bracelet_linux_node bracelet_hal_linux bracelet_hal_udp
-                          bracelet_warnings)
+                          bracelet_hal_replay bracelet_warnings)
     # The USB bridges where libusb-1.0 is (hal/usb).
     if(TARGET bracelet_hal_usb)
       target_link_libraries(bracelet PRIVATE bracelet_hal_usb)
@@ -53,6 +54,23 @@ function(bracelet_linux_program)
                COMMAND bracelet --config ${dir}/examples/pc-cp2130-imu.conf --check)
       set_tests_properties(BraceletCli.CheckNamesTheMissingBridge PROPERTIES
                            PASS_REGULAR_EXPRESSION "bus.backend: (USB device 10c4:87a0|this build has no USB)")
+      # The program itself on bundled traces (--replay): outputs against host-sim's, --max-ticks,
+      # SIGINT mid-run (--replay-speed 1), and the replay's errors (tests/targets/bracelet_replay.sh).
+      set(_host_sim "")
+      if(TARGET host-sim)
+        set(_host_sim $<TARGET_FILE:host-sim>)
+      endif()
+      foreach(c imu-golden imu-max-ticks imu-sigint arm-host-sim arm-max-ticks arm-sigint
+                replay-errors)
+        if(c STREQUAL "arm-host-sim" AND NOT TARGET host-sim)
+          continue()
+        endif()
+        add_test(NAME "BraceletReplay.${c}"
+                 COMMAND bash ${CMAKE_SOURCE_DIR}/tests/targets/bracelet_replay.sh ${c}
+                         $<TARGET_FILE:bracelet> ${CMAKE_SOURCE_DIR}
+                         ${CMAKE_BINARY_DIR}/tests/bracelet_replay ${_host_sim})
+        set_tests_properties("BraceletReplay.${c}" PROPERTIES TIMEOUT 120)
+      endforeach()
     endif()
   else()
     message(STATUS "firmware/linux: no Linux HAL backends (libgpiod): `bracelet` not built")

@@ -7,16 +7,21 @@
 // the upper arm/forearm, 2/3 their DW1000; GPIO lines 0/1 the MPU-9250 INT, 2/3 the DW1000 IRQ,
 // 4/5 the DW1000 RSTn.
 //
-//   bracelet --config FILE [--record TRACE] [--max-ticks N]
+//   bracelet --config FILE [--record TRACE | --replay TRACE [--replay-speed X]] [--max-ticks N]
 //   bracelet --config FILE --calibrate mag|gyro|acc --out CAL.json [--unit upper_arm|forearm]
 //            [--seconds S] [--max-ticks N] [--record TRACE]
 //   bracelet --config FILE --check
 //   bracelet --config FILE --print-config
 //
-// SIGINT/SIGTERM end the loop (or the calibration session) after the current tick; the output and
-// the trace are then closed (the trace with its `end` line, so host-sim replay accepts it). Exit:
-// 0 ok, 1 runtime error (device, init, write; --check: a device did not answer; --calibrate: no
-// usable result), 2 usage or configuration error.
+// --replay runs the same loop, signals and outputs on a recorded trace (hal/replay) instead of the
+// devices (spidev, i2c-dev, gpiod or a USB bridge): no device is opened, the configuration's device
+// paths and bus.backend are not used (bus.data_ready is: a polled trace replays with poll). The
+// trace must match the program's wiring, or the replay diverges (an error naming the trace line).
+// SIGINT/SIGTERM (or --max-ticks) end the loop (or the calibration session) after the current
+// tick; the output and the trace are then closed (the trace with an end-of-trace wait and its
+// `end` line, so a replay stops there). Exit: 0 ok, 1 runtime error (device, init, write, a replay
+// that diverged or ran out; --check: a device did not answer; --calibrate: no usable result), 2
+// usage or configuration error.
 #include <sys/stat.h>
 
 #include <cerrno>
@@ -24,6 +29,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +39,8 @@
 #include "bracelet/dw1000/twr.hpp"
 #include "bracelet/hal/linux/linux_hal.hpp"
 #include "bracelet/hal/linux/udp_link.hpp"
+#include "bracelet/hal/replay/replay.hpp"
+#include "bracelet/hal/text/number.hpp"
 #include "bracelet/hosted/calibration_file.hpp"
 #include "bracelet/linux/calibrate.hpp"
 #include "bracelet/linux/check.hpp"
@@ -54,14 +62,19 @@ extern "C" void on_signal(int) {
 }
 
 const char kUsage[] =
-    "usage: bracelet --config FILE [--record TRACE] [--max-ticks N]\n"
+    "usage: bracelet --config FILE [--record TRACE | --replay TRACE [--replay-speed X]]\n"
+    "                [--max-ticks N]\n"
     "       bracelet --config FILE --calibrate mag|gyro|acc --out CAL.json\n"
     "                [--unit upper_arm|forearm] [--seconds S] [--max-ticks N] [--record TRACE]\n"
     "       bracelet --config FILE --check\n"
     "       bracelet --config FILE --print-config\n"
     "  --config        the node's configuration (bracelet/linux/config.hpp documents the keys)\n"
-    "  --record        write every HAL call to TRACE (host-sim/trace/TRACE_FORMAT.md)\n"
-    "  --max-ticks     stop after N ticks (default: until SIGINT/SIGTERM)\n"
+    "  --record        write every HAL call to TRACE (hal/replay/TRACE_FORMAT.md)\n"
+    "  --replay        run the loop on a recorded TRACE (.xz/.gz or plain) instead of the\n"
+    "                  devices: none is opened; the trace must match this program's wiring\n"
+    "  --replay-speed  serve the trace's data-ready edges no faster than its own clock times X\n"
+    "                  (1: as recorded; default: as fast as the loop runs)\n"
+    "  --max-ticks     stop after N ticks (default: until SIGINT/SIGTERM or the trace's end)\n"
     "  --calibrate     a calibration session of one MPU-9250 instead of the loop: mag (turn it\n"
     "                  through all orientations), gyro (keep it still), acc (hold it still with\n"
     "                  each axis up and down); says how far it is every second and stops when it\n"
@@ -76,8 +89,9 @@ const char kUsage[] =
     "firmware/linux/README.md: wiring, example configurations, the live output.\n";
 
 struct Args {
-  std::string config_path, record_path, out_path;
+  std::string config_path, record_path, out_path, replay_path;
   std::uint64_t max_ticks = 0;
+  double replay_speed = 0.0;  // 0: as fast as the loop runs
   bool calibrate = false, check = false, print_config = false;
   app::CalibrationMode mode = app::CalibrationMode::kMag;
   int unit = 0;
@@ -93,6 +107,48 @@ void install_signals() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 }
+
+/// --replay-speed: passes the replay's GPIO through, but returns a successful edge only when the
+/// monotonic clock has advanced from the first edge by the trace's time difference / speed. The
+/// loop then runs at the recorded pace, as on the hardware, and a signal arrives mid-run (the
+/// sleep returns early on it).
+class PacedGpio : public hal::Gpio {
+ public:
+  PacedGpio(hal::Gpio& inner, double speed) : inner_(inner), speed_(speed) {}
+  hal::Status set(std::uint32_t line, bool level) override { return inner_.set(line, level); }
+  hal::Status get(std::uint32_t line, bool& level) override { return inner_.get(line, level); }
+  hal::Status wait_edge(std::uint32_t line, hal::Edge edge, std::uint32_t timeout_us,
+                        std::uint64_t& t_us) override {
+    const hal::Status s = inner_.wait_edge(line, edge, timeout_us, t_us);
+    if (s != hal::Status::kOk) return s;
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const double now_s = static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+    if (!started_) {
+      started_ = true;
+      wall0_s_ = now_s;
+      trace0_us_ = t_us;
+      return s;
+    }
+    const double due_s =
+        wall0_s_ + static_cast<double>(t_us > trace0_us_ ? t_us - trace0_us_ : 0) * 1e-6 / speed_;
+    if (due_s > now_s && !g_stop) {
+      const double wait_s = due_s - now_s;
+      timespec d{};
+      d.tv_sec = static_cast<time_t>(wait_s);
+      d.tv_nsec = static_cast<long>((wait_s - static_cast<double>(d.tv_sec)) * 1e9);
+      nanosleep(&d, nullptr);  // EINTR on SIGINT/SIGTERM: the loop then sees the stop flag
+    }
+    return s;
+  }
+
+ private:
+  hal::Gpio& inner_;
+  double speed_;
+  bool started_ = false;
+  double wall0_s_ = 0.0;
+  std::uint64_t trace0_us_ = 0;
+};
 
 /// The output of the records: stdout for output.path = -, else the file, created. Null after
 /// printing why (naming the key and the configuration file).
@@ -154,8 +210,8 @@ std::string data_ready_words(const NodeConfig& cfg) {
   return " data_ready=poll poll_interval_us=" + std::to_string(cfg.bus.poll_interval_us);
 }
 
-/// What one loop (or mode) runs on: the backends, the recording wrappers when recording, the
-/// polled data-ready when configured.
+/// What one loop (or mode) runs on: the backends (the devices, or with --replay a recorded trace),
+/// the recording wrappers when recording, the polled data-ready when configured.
 struct Hal {
   explicit Hal(const NodeConfig& c) : cfg(c), rec(b.clock), rclock(b.clock, rec) {}
   // Opens the backends and the recording wrappers around them (exit code; 0 = ok).
@@ -171,13 +227,36 @@ struct Hal {
     rgpio = std::make_unique<RecordingGpio>(b.gpio ? *b.gpio : b.gpiod, rec);
     return 0;
   }
-  hal::Spi& spi() { return recording ? static_cast<hal::Spi&>(*rspi) : *b.spi; }
-  hal::I2c& i2c() { return recording ? static_cast<hal::I2c&>(*ri2c) : *b.i2c; }
-  hal::Clock& clock() { return recording ? static_cast<hal::Clock&>(rclock) : b.clock; }
+  // --replay: the trace at `path` instead of the devices, none opened (exit code; 0 = ok).
+  // `speed` > 0 paces the data-ready edges (PacedGpio). Not recorded (main refuses --record).
+  int open_replay(const std::string& path, double speed) {
+    std::string err;
+    if (!hal::replay::load_trace(path, trace, err)) {
+      std::fprintf(stderr, "bracelet: %s\n", err.c_str());
+      return 1;
+    }
+    replay = std::make_unique<hal::replay::Replay>(trace, path);
+    replay_path = path;
+    if (speed > 0.0) paced = std::make_unique<PacedGpio>(replay->gpio(), speed);
+    return 0;
+  }
+  hal::Spi& spi() {
+    if (replay) return replay->spi();
+    return recording ? static_cast<hal::Spi&>(*rspi) : *b.spi;
+  }
+  hal::I2c& i2c() {
+    if (replay) return replay->i2c();
+    return recording ? static_cast<hal::I2c&>(*ri2c) : *b.i2c;
+  }
+  hal::Clock& clock() {
+    if (replay) return replay->clock();
+    return recording ? static_cast<hal::Clock&>(rclock) : b.clock;
+  }
   /// The Gpio of the loop: the polled data-ready (not recorded: its bus reads and sleeps are),
-  /// else the gpiochip's lines (recorded).
+  /// else the gpiochip's lines (recorded) or the replay's (paced with --replay-speed).
   hal::Gpio& gpio() {
     if (poll) return *poll;
+    if (replay) return paced ? static_cast<hal::Gpio&>(*paced) : replay->gpio();
     return recording ? static_cast<hal::Gpio&>(*rgpio) : *b.gpio;
   }
   void make_poll() {
@@ -195,7 +274,72 @@ struct Hal {
   std::unique_ptr<RecordingGpio> rgpio;
   std::unique_ptr<app::PolledDataReady> poll;
   bool recording = false;
+  // --replay: the trace, the replay serving it (nullptr on the devices) and its pacing.
+  hal::replay::Trace trace;
+  std::unique_ptr<hal::replay::Replay> replay;
+  std::unique_ptr<PacedGpio> paced;
+  std::string replay_path;
 };
+
+/// Opens `h` on the devices, or on the trace of --replay. Exit code; 0 = ok.
+int open_hal(Hal& h, const std::string& config_path, const std::string& replay_path,
+             double replay_speed) {
+  return replay_path.empty() ? h.open(config_path) : h.open_replay(replay_path, replay_speed);
+}
+
+/// A replayed run is good when the trace was followed to its end, or up to a stop (signal or
+/// --max-ticks). False with `error` naming the trace line otherwise.
+bool replay_finished(const Hal& h, bool stopped_early, std::string& error) {
+  if (h.replay == nullptr) return true;
+  const hal::replay::Replay& r = *h.replay;
+  if (r.diverged()) {
+    error = r.error();
+    return false;
+  }
+  if (r.exhausted()) {
+    error = r.error();
+    return false;
+  }
+  if (!stopped_early && r.remaining() > 0) {
+    error = r.finish_report();
+    return false;
+  }
+  return true;
+}
+
+std::string replay_note(const Hal& h) {
+  if (h.replay == nullptr) return "";
+  return "; replayed " + std::to_string(h.replay->consumed()) + " of " +
+         std::to_string(h.replay->consumed() + h.replay->remaining()) + " records of " +
+         h.replay_path;
+}
+
+/// What closing a run found: the trace written, the replay followed.
+struct RunEnd {
+  bool trace_ok = true, replay_ok = true;
+  std::string trace_error, replay_error;
+};
+
+/// After a loop (ok: it ran without error): a recording stopped early (signal, --max-ticks) gets
+/// an end-of-trace wait on `int_line`, so that its replay stops there; the trace is closed; a
+/// replay is checked (replay_finished).
+RunEnd end_run(bool ok, bool stopped_early, Hal& h, std::uint32_t int_line) {
+  RunEnd e;
+  if (h.recording && stopped_early) {
+    h.rec.end_of_source(int_line, app::ImuUnitParams{}.data_ready_timeout_us);
+  }
+  e.trace_ok = h.rec.close(e.trace_error);
+  e.replay_ok = replay_finished(h, stopped_early || !ok, e.replay_error);
+  return e;
+}
+
+/// Prints what failed; main's exit code.
+int exit_code(bool ok, const std::string& error, const RunEnd& e) {
+  if (!ok) std::fprintf(stderr, "bracelet: %s\n", error.c_str());
+  if (!e.replay_ok) std::fprintf(stderr, "bracelet: %s\n", e.replay_error.c_str());
+  if (!e.trace_ok) std::fprintf(stderr, "bracelet: %s\n", e.trace_error.c_str());
+  return ok && e.trace_ok && e.replay_ok ? 0 : 1;
+}
 
 /// The MPU-9250 at HAL chip select `cs` (the arm loop's units, or imu.bus = spi) or at
 /// imu.i2c_address (imu.bus = i2c), its INT latched when data-ready is polled.
@@ -265,9 +409,11 @@ std::string imu_device_line(const NodeConfig& cfg) {
 }
 
 /// node.loop = arm. Exit code as main's.
-int run_arm(const NodeConfig& cfg, const std::string& config_path, const std::string& record_path,
-            std::uint64_t max_ticks, const hosted::CalibrationFile (&cal)[2],
+int run_arm(const NodeConfig& cfg, const Args& a, const hosted::CalibrationFile (&cal)[2],
             const bool (&has_cal)[2]) {
+  const std::string& config_path = a.config_path;
+  const std::string& record_path = a.record_path;
+  const std::uint64_t max_ticks = a.max_ticks;
   std::string err;
   app::ArmNodeParams<double> prm;
   if (!arm_node_params(cfg, prm, err)) {
@@ -275,7 +421,7 @@ int run_arm(const NodeConfig& cfg, const std::string& config_path, const std::st
     return 2;
   }
   Hal h(cfg);
-  if (const int rc = h.open(config_path)) return rc;
+  if (const int rc = open_hal(h, config_path, a.replay_path, a.replay_speed)) return rc;
   h.recording = !record_path.empty();
   std::vector<std::string> cal_lines;
   for (int u = 0; u < cfg.units; ++u) {
@@ -338,31 +484,28 @@ int run_arm(const NodeConfig& cfg, const std::string& config_path, const std::st
   const bool ok =
       run_arm_node(hw, cfg.units, h.gpio(), h.clock(), prm, cfg.output_format, opt, sum, err);
   o.close();
-  if (h.recording && sum.stopped_by_request) {
-    h.rec.end_of_source(kArmMpuInt[0], app::ImuUnitParams{}.data_ready_timeout_us);
-  }
-  std::string close_err;
-  const bool trace_ok = h.rec.close(close_err);
+  const RunEnd end = end_run(
+      ok, sum.stopped_by_request || (max_ticks > 0 && sum.records >= max_ticks), h, kArmMpuInt[0]);
   const app::ArmNodeCounters& c = sum.counters;
   std::fprintf(stderr,
                "bracelet: %s; %s, %d units; ticks %u (%u without a sample of every unit), "
-               "UWB rounds %u/%u, fixes %u/%u, filter faults %u%s%s\n",
+               "UWB rounds %u/%u, fixes %u/%u, filter faults %u%s%s%s\n",
                sum.stopped_by_request ? "stopped by signal" : "loop ended", cfg.method.c_str(),
                cfg.units, c.ticks, c.ticks_without_sample, c.rounds_done[0], c.rounds_done[1],
                c.uwb_fixes[0], c.uwb_fixes[1], c.filter_faults, h.recording ? "; trace " : "",
-               h.recording ? record_path.c_str() : "");
+               h.recording ? record_path.c_str() : "", replay_note(h).c_str());
   print_udp(cfg, o.udp);
-  if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
-  if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
-  return ok && trace_ok ? 0 : 1;
+  return exit_code(ok, err, end);
 }
 
 /// node.loop = imu.
-int run_imu(const NodeConfig& cfg, const std::string& config_path, const std::string& record_path,
-            std::uint64_t max_ticks, const hosted::CalibrationFile* cal) {
+int run_imu(const NodeConfig& cfg, const Args& a, const hosted::CalibrationFile* cal) {
+  const std::string& config_path = a.config_path;
+  const std::string& record_path = a.record_path;
+  const std::uint64_t max_ticks = a.max_ticks;
   std::string err;
   Hal h(cfg);
-  if (const int rc = h.open(config_path)) return rc;
+  if (const int rc = open_hal(h, config_path, a.replay_path, a.replay_speed)) return rc;
   h.recording = !record_path.empty();
   if (h.recording) {
     std::vector<std::string> cal_lines;
@@ -392,22 +535,19 @@ int run_imu(const NodeConfig& cfg, const std::string& config_path, const std::st
   RunSummary sum;
   const bool ok = run_imu_node(drv, h.gpio(), h.clock(), kImuIntLine, opt, sum, err);
   o.close();
-  if (h.recording && sum.stopped_by_request) {
-    h.rec.end_of_source(kImuIntLine, app::ImuNodeParams{}.data_ready_timeout_us);
-  }
-  std::string close_err;
-  const bool trace_ok = h.rec.close(close_err);
+  const RunEnd end =
+      end_run(ok, sum.stopped_by_request || (max_ticks > 0 && sum.counters.ticks >= max_ticks), h,
+              kImuIntLine);
   const auto& c = sum.counters;
   std::fprintf(stderr,
                "bracelet: %s; ticks %u, samples %u, missed data-ready %u, bus faults %u, "
-               "recoveries %u%s%s\n",
+               "stuck %u, saturated %u, clock steps back %u, recoveries %u%s%s%s\n",
                sum.stopped_by_request ? "stopped by signal" : "loop ended", c.ticks, c.samples,
-               c.missed_data_ready, c.bus_faults, c.recoveries, h.recording ? "; trace " : "",
-               h.recording ? record_path.c_str() : "");
+               c.missed_data_ready, c.bus_faults, c.stuck, c.saturated, c.clock_backwards,
+               c.recoveries, h.recording ? "; trace " : "", h.recording ? record_path.c_str() : "",
+               replay_note(h).c_str());
   print_udp(cfg, o.udp);
-  if (!ok) std::fprintf(stderr, "bracelet: %s\n", err.c_str());
-  if (!trace_ok) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
-  return ok && trace_ok ? 0 : 1;
+  return exit_code(ok, err, end);
 }
 
 /// --calibrate: the session on one MPU-9250 (the IMU loop's, or the arm loop's unit --unit).
@@ -450,11 +590,9 @@ int run_calibrate(const NodeConfig& cfg, const Args& a) {
   opt.max_seconds = a.seconds;
   CalibrateResult res;
   const bool ran = run_calibration(drv, h.gpio(), h.clock(), opt, res, err);
-  if (h.recording && res.stopped_by_request) {
-    h.rec.end_of_source(int_line, app::ImuUnitParams{}.data_ready_timeout_us);
-  }
-  std::string close_err;
-  if (!h.rec.close(close_err)) std::fprintf(stderr, "bracelet: %s\n", close_err.c_str());
+  const RunEnd end = end_run(
+      ran, res.stopped_by_request || (a.max_ticks > 0 && res.ticks >= a.max_ticks), h, int_line);
+  if (!end.trace_ok) std::fprintf(stderr, "bracelet: %s\n", end.trace_error.c_str());
   if (!ran) {
     std::fprintf(stderr, "bracelet: %s\n", err.c_str());
     return 1;
@@ -535,13 +673,21 @@ int parse_args(int argc, char** argv, Args& a) {
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     const bool takes = s == "--config" || s == "--record" || s == "--max-ticks" ||
-                       s == "--calibrate" || s == "--out" || s == "--unit" || s == "--seconds";
+                       s == "--calibrate" || s == "--out" || s == "--unit" || s == "--seconds" ||
+                       s == "--replay" || s == "--replay-speed";
     if (takes && i + 1 < argc) {
       const char* v = argv[++i];
       if (s == "--config") {
         a.config_path = v;
       } else if (s == "--record") {
         a.record_path = v;
+      } else if (s == "--replay") {
+        a.replay_path = v;
+      } else if (s == "--replay-speed") {
+        if (!hal::text::parse_number(v, a.replay_speed) || !(a.replay_speed > 0.0)) {
+          std::fprintf(stderr, "bracelet: --replay-speed '%s' is not a number > 0\n", v);
+          return 2;
+        }
       } else if (s == "--out") {
         a.out_path = v;
       } else if (s == "--calibrate") {
@@ -559,22 +705,14 @@ int parse_args(int argc, char** argv, Args& a) {
           return 2;
         }
       } else if (s == "--seconds") {
-        char* end = nullptr;
-        a.seconds = std::strtod(v, &end);
-        if (*v == '\0' || *end != '\0' || !(a.seconds > 0 && a.seconds < 1e6)) {
+        if (!hal::text::parse_number(v, a.seconds) || !(a.seconds > 0 && a.seconds < 1e6)) {
           std::fprintf(stderr, "bracelet: --seconds '%s' is not a duration in (0, 1e6) s\n", v);
           return 2;
         }
-      } else {
+      } else if (!hal::text::parse_u64(v, a.max_ticks)) {
         // Digits only: strtoull alone takes "-1" for 2^64 - 1 and " 5" for 5.
-        bool digits = *v != '\0';
-        for (const char* c = v; *c != '\0'; ++c) digits = digits && *c >= '0' && *c <= '9';
-        errno = 0;
-        if (digits) a.max_ticks = std::strtoull(v, nullptr, 10);
-        if (!digits || errno == ERANGE) {
-          std::fprintf(stderr, "bracelet: --max-ticks '%s' is not a count 0..2^64-1\n", v);
-          return 2;
-        }
+        std::fprintf(stderr, "bracelet: --max-ticks '%s' is not a count 0..2^64-1\n", v);
+        return 2;
       }
     } else if (s == "--check") {
       a.check = true;
@@ -605,6 +743,20 @@ int parse_args(int argc, char** argv, Args& a) {
     std::fprintf(stderr, "bracelet: --seconds and --unit go with --calibrate\n");
     return 2;
   }
+  if (!a.record_path.empty() && !a.replay_path.empty()) {
+    std::fprintf(stderr,
+                 "bracelet: --record and --replay together: the replay is a trace "
+                 "already\n");
+    return 2;
+  }
+  if (a.replay_speed > 0.0 && a.replay_path.empty()) {
+    std::fprintf(stderr, "bracelet: --replay-speed needs --replay\n");
+    return 2;
+  }
+  if (!a.replay_path.empty() && (a.check || a.calibrate)) {
+    std::fprintf(stderr, "bracelet: --replay runs the loop: not with --calibrate or --check\n");
+    return 2;
+  }
   return -1;
 }
 
@@ -619,6 +771,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bracelet: %s\n", err.c_str());
     return 2;
   }
+  for (const std::string& w : cfg.warnings) {
+    std::fprintf(stderr, "bracelet: warning: %s\n", w.c_str());
+  }
   if (a.print_config) {
     std::printf("# bracelet --print-config %s: the effective configuration, defaults included\n%s",
                 a.config_path.c_str(), format_config(cfg).c_str());
@@ -629,8 +784,6 @@ int main(int argc, char** argv) {
   bool has_cal[2] = {false, false};
   if (!load_calibrations(cfg, a.config_path, cal, has_cal)) return 2;
   if (a.check) return run_check(cfg, a.config_path, cal, has_cal);
-  if (cfg.loop == NodeLoop::kArm) {
-    return run_arm(cfg, a.config_path, a.record_path, a.max_ticks, cal, has_cal);
-  }
-  return run_imu(cfg, a.config_path, a.record_path, a.max_ticks, has_cal[0] ? &cal[0] : nullptr);
+  if (cfg.loop == NodeLoop::kArm) return run_arm(cfg, a, cal, has_cal);
+  return run_imu(cfg, a, has_cal[0] ? &cal[0] : nullptr);
 }

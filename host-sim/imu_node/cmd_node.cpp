@@ -28,7 +28,8 @@ const char kRecordHelp[] =
     "Brings TRIAL (a BROAD .mat or an IMU CSV) to 100 Hz (host-sim resample: linear "
     "interpolation),\n"
     "feeds it through the virtual MPU-9250 + AK8963 with the node's driver and IMU loop running,\n"
-    "and writes every HAL call as a trace (host-sim/trace/TRACE_FORMAT.md).\n"
+    "and writes every HAL call as a trace (hal/replay/TRACE_FORMAT.md). TRIAL is read as by\n"
+    "orient; at 100 Hz it may hold at most 10^7 samples (a gap of 10^9 s is an error, exit 1).\n"
     "  --bus      how the MPU-9250 is wired, default spi\n"
     "  --start    first second of the trial to use, default 0\n"
     "  --seconds  length of the piece to use, default: all\n"
@@ -46,7 +47,9 @@ const char kReplayHelp[] =
     "\n"
     "Replays TRACE through the node's driver and IMU loop and writes t_s,qw,qx,qy,qz per 100 Hz\n"
     "tick (t_s from the first sample). Stops with the trace line and what differed when the\n"
-    "firmware does something the trace does not hold; records left over are an error too.\n"
+    "firmware does something the trace does not hold; records left over are an error too. A\n"
+    "trace whose clock or edge times go back, or whose successful read holds no data, is refused\n"
+    "with its line (hal/replay/TRACE_FORMAT.md).\n"
     "  --scalar   arithmetic of the orientation loop, default float (the node's)\n"
     "  --filter   the loop's orientation filter (ImuNode's setting): madgwick (default, RK4) or\n"
     "             best (the project's OrientEskf, as host-sim orient --filter best)\n"
@@ -175,17 +178,20 @@ ImuRecording cut(const ImuRecording& in, double start_s, double seconds) {
 bool load_100hz(const std::string& path, ImuRecording& rec, std::string& err) {
   ImuRecording raw;
   if (!load_imu_recording(path, raw, err)) return false;
-  rec = std::fabs(raw.rate_hz - 100.0) > 1e-9 ? resample(raw, 100.0) : raw;
-  return true;
+  if (std::fabs(raw.rate_hz - 100.0) <= 1e-9) {
+    rec = std::move(raw);
+    return true;
+  }
+  return resample(raw, 100.0, rec, err);
 }
 
 void print_counters(const NodeRunResult& r) {
   const auto& c = r.counters;
   std::printf(
       "ticks %u, samples %u, missed data-ready %u, no new data %u, bus faults %u, stuck %u, "
-      "saturated %u, mag overflow %u, recoveries %u\n",
+      "saturated %u, mag overflow %u, clock steps back %u, recoveries %u\n",
       c.ticks, c.samples, c.missed_data_ready, c.no_new_data, c.bus_faults, c.stuck, c.saturated,
-      c.mag_overflow, c.recoveries);
+      c.mag_overflow, c.clock_backwards, c.recoveries);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// The JSON value of firmware/hosted (bracelet/hosted/json.hpp), under host-sim's name.
+// The JSON value of firmware/hosted (bracelet/hosted/json.hpp), under host-sim's name. Its parser
+// is strict RFC 8259 (see that header); files are read bounded (hal/text).
 #pragma once
 
 #include "bracelet/hosted/json.hpp"

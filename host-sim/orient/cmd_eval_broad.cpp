@@ -37,7 +37,8 @@ const char kHelp[] =
     "  --beta      one gain for all filters [rad/s] (default: the filters' default, 0.08)\n"
     "  --beta-grid several gains: each filter at each gain; prints the mean total RMSE per gain\n"
     "  --6d        no magnetometer (inclination is the measure that matters then)\n"
-    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate)\n"
+    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate; a trial\n"
+    "              that would then hold more than 10^7 samples is an error)\n"
     "  --best-params name=value,...  overrides of the best filter's parameters (OrientEskfParams,\n"
     "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n"
     "  --calibration CAL.json  applied to every trial first (before --rate), as the driver does\n";
@@ -218,7 +219,15 @@ int cmd_eval_broad(int argc, char** argv) {
       ++failures;
       continue;
     }
-    if (rate_hz > 0) rec = resample(rec, rate_hz);
+    if (rate_hz > 0) {
+      ImuRecording at_rate;
+      if (!resample(rec, rate_hz, at_rate, err)) {
+        std::fprintf(stderr, "eval-broad: %s\n", err.c_str());
+        ++failures;
+        continue;
+      }
+      rec = std::move(at_rate);
+    }
     if (!rec.has_reference()) {
       std::fprintf(stderr, "eval-broad: %s: no opt_quat reference, skipped\n", path.c_str());
       ++failures;

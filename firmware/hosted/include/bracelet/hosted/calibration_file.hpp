@@ -89,7 +89,7 @@ std::string sensor_id_from_chip(std::uint8_t who_am_i, const std::uint8_t asa[3]
 std::string utc_now_iso8601();
 
 /// The settings of a trace's `calibration NAME KEY=VALUE...` header line
-/// (host-sim/trace/TRACE_FORMAT.md): sensor, gyro_bias_rad_s, acc_offset_m_s2, acc_scale,
+/// (hal/replay/TRACE_FORMAT.md): sensor, gyro_bias_rad_s, acc_offset_m_s2, acc_scale,
 /// mag_hard_iron_uT, mag_soft_iron (row-major), comma-separated, 9 significant digits (a float
 /// round-trips). `sensor` is left out when empty.
 std::vector<std::pair<std::string, std::string>> calibration_trace_settings(
