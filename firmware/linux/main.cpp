@@ -409,11 +409,11 @@ std::string imu_device_line(const NodeConfig& cfg) {
 }
 
 /// node.loop = arm. Exit code as main's.
-int run_arm(const NodeConfig& cfg, const Args& a, const hosted::CalibrationFile (&cal)[2],
+int run_arm(const NodeConfig& cfg, const Args& args, const hosted::CalibrationFile (&cal)[2],
             const bool (&has_cal)[2]) {
-  const std::string& config_path = a.config_path;
-  const std::string& record_path = a.record_path;
-  const std::uint64_t max_ticks = a.max_ticks;
+  const std::string& config_path = args.config_path;
+  const std::string& record_path = args.record_path;
+  const std::uint64_t max_ticks = args.max_ticks;
   std::string err;
   app::ArmNodeParams<double> prm;
   if (!arm_node_params(cfg, prm, err)) {
@@ -421,7 +421,7 @@ int run_arm(const NodeConfig& cfg, const Args& a, const hosted::CalibrationFile 
     return 2;
   }
   Hal h(cfg);
-  if (const int rc = open_hal(h, config_path, a.replay_path, a.replay_speed)) return rc;
+  if (const int rc = open_hal(h, config_path, args.replay_path, args.replay_speed)) return rc;
   h.recording = !record_path.empty();
   std::vector<std::string> cal_lines;
   for (int u = 0; u < cfg.units; ++u) {
@@ -499,13 +499,13 @@ int run_arm(const NodeConfig& cfg, const Args& a, const hosted::CalibrationFile 
 }
 
 /// node.loop = imu.
-int run_imu(const NodeConfig& cfg, const Args& a, const hosted::CalibrationFile* cal) {
-  const std::string& config_path = a.config_path;
-  const std::string& record_path = a.record_path;
-  const std::uint64_t max_ticks = a.max_ticks;
+int run_imu(const NodeConfig& cfg, const Args& args, const hosted::CalibrationFile* cal) {
+  const std::string& config_path = args.config_path;
+  const std::string& record_path = args.record_path;
+  const std::uint64_t max_ticks = args.max_ticks;
   std::string err;
   Hal h(cfg);
-  if (const int rc = open_hal(h, config_path, a.replay_path, a.replay_speed)) return rc;
+  if (const int rc = open_hal(h, config_path, args.replay_path, args.replay_speed)) return rc;
   h.recording = !record_path.empty();
   if (h.recording) {
     std::vector<std::string> cal_lines;
