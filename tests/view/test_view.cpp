@@ -74,9 +74,11 @@ TEST_F(ViewFiles, BadEstimatesNameTheFileLineAndColumn) {
   EXPECT_FALSE(read_view_estimate(word, in, error));
   EXPECT_NE(error.find(word + ":3: column 'y': 'abc' is not a number"), std::string::npos) << error;
 
+  // "inf" is no number to the strict CSV reader (hal/text), refused with the file, line and column
+  // before the view's own finiteness check sees it.
   const std::string inf = write("e3.csv", "t_s,x,y,z,qw,qx,qy,qz\n0,1,2,inf,1,0,0,0\n");
   EXPECT_FALSE(read_view_estimate(inf, in, error));
-  EXPECT_NE(error.find(inf + ":2: column 'z': not a finite number"), std::string::npos) << error;
+  EXPECT_NE(error.find(inf + ":2: column 'z': 'inf' is not a number"), std::string::npos) << error;
 
   EXPECT_FALSE(read_view_estimate(tag_estimate("0.5,0,0,0,1,0,0,0\n"), in, error));
   EXPECT_NE(error.find(":13: t_s 0.500000 does not increase"), std::string::npos) << error;
