@@ -55,14 +55,15 @@ function(bracelet_linux_program)
       set_tests_properties(BraceletCli.CheckNamesTheMissingBridge PROPERTIES
                            PASS_REGULAR_EXPRESSION "bus.backend: (USB device 10c4:87a0|this build has no USB)")
       # The program itself on bundled traces (--replay): outputs against host-sim's, --max-ticks,
-      # SIGINT mid-run (--replay-speed 1), and the replay's errors (tests/targets/bracelet_replay.sh).
+      # SIGINT mid-run (--replay-speed 1), a USB bridge's polled configuration on a polled trace,
+      # and the replay's errors (tests/targets/bracelet_replay.sh).
       set(_host_sim "")
       if(TARGET host-sim)
         set(_host_sim $<TARGET_FILE:host-sim>)
       endif()
-      foreach(c imu-golden imu-max-ticks imu-sigint arm-host-sim arm-max-ticks arm-sigint
-                replay-errors)
-        if(c STREQUAL "arm-host-sim" AND NOT TARGET host-sim)
+      foreach(c imu-golden imu-max-ticks imu-sigint imu-polled-bridge arm-host-sim arm-max-ticks
+                arm-sigint replay-errors)
+        if((c STREQUAL "arm-host-sim" OR c STREQUAL "imu-polled-bridge") AND NOT TARGET host-sim)
           continue()
         endif()
         add_test(NAME "BraceletReplay.${c}"

@@ -2,8 +2,8 @@
 # The real `bracelet` program with --replay on bundled traces: its loop, signal handling and output
 # exercised without hardware (CTest cases of firmware/linux/CMakeLists.txt).
 #   bracelet_replay.sh CASE BRACELET SOURCE_DIR WORK_DIR [HOST_SIM]
-# CASE: imu-golden, imu-max-ticks, imu-sigint, arm-host-sim, arm-max-ticks, arm-sigint,
-# replay-errors. Prints what it checked; exits 1 at the first check that fails.
+# CASE: imu-golden, imu-max-ticks, imu-sigint, imu-polled-bridge, arm-host-sim, arm-max-ticks,
+# arm-sigint, replay-errors. Prints what it checked; exits 1 at the first check that fails.
 set -uo pipefail
 case_name=$1 bracelet=$2 src=$3 work=$4 host_sim=${5:-}
 conf=$src/tests/targets/data
@@ -73,6 +73,21 @@ case $case_name in
     run_and_interrupt --config "$conf/replay_imu_spi.conf" --replay "$spi_trace"
     awk -F, 'NF != 5 { bad = 1 } END { exit bad }' "$out" || fail "a line without 5 fields"
     expect_strict_prefix "$golden"
+    ;;
+  imu-polled-bridge)
+    # A USB bridge's configuration (bus.backend = cp2130, data-ready polled) on a polled trace of
+    # the golden file's motion (tests/data/imu_node_traces.md, recorded with --poll-us 1000).
+    [[ -x $host_sim ]] || fail "no host-sim at '$host_sim'"
+    "$host_sim" synth-orient --out "$work/synth" --seconds 6 --rate 100 --seed 3 >/dev/null 2>>"$err" &&
+      "$host_sim" record-broad "$work/synth/synthetic_rotation.mat" --seconds 4 --bus spi \
+        --poll-us 1000 --out "$work/polled.trace" >/dev/null 2>>"$err" ||
+      fail "host-sim could not make the polled trace"
+    "$bracelet" --config "$conf/replay_imu_cp2130_poll.conf" --replay "$work/polled.trace" \
+      >"$out" 2>"$err"
+    expect_rc 0 $? "polled cp2130 replay"
+    cmp -s "$out" "$golden" || fail "output differs from $(basename "$golden")"
+    grep -q "replayed \([0-9]*\) of \1 records" "$err" || fail "not every record replayed"
+    echo "ok: the polled trace on a cp2130 configuration gives $(basename "$golden"), exit 0"
     ;;
   arm-host-sim)
     [[ -x $host_sim ]] || fail "no host-sim at '$host_sim'"
