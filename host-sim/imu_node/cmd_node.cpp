@@ -1,6 +1,5 @@
 // host-sim record-broad, replay and eval-replay: the node's IMU loop against the virtual MPU-9250
 // and from recorded traces.
-#include <dirent.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,9 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "bracelet/hosted/calibration_file.hpp"
 #include "commands.hpp"
 #include "imu_node/node_run.hpp"
 #include "io/cli.hpp"
+#include "io/dir_list.hpp"
 #include "io/imu_recording.hpp"
 #include "orient/broad_error.hpp"
 #include "orient/run_orientation.hpp"
@@ -22,27 +23,38 @@ namespace {
 
 const char kRecordHelp[] =
     "usage: host-sim record-broad TRIAL --out TRACE [--bus spi|i2c] [--start S] [--seconds S]\n"
+    "                             [--calibration CAL.json] [--poll-us N]\n"
     "\n"
     "Brings TRIAL (a BROAD .mat or an IMU CSV) to 100 Hz (host-sim resample: linear "
     "interpolation),\n"
     "feeds it through the virtual MPU-9250 + AK8963 with the node's driver and IMU loop running,\n"
-    "and writes every HAL call as a trace (host-sim/trace/TRACE_FORMAT.md).\n"
+    "and writes every HAL call as a trace (hal/replay/TRACE_FORMAT.md). TRIAL is read as by\n"
+    "orient; at 100 Hz it may hold at most 10^7 samples (a gap of 10^9 s is an error, exit 1).\n"
     "  --bus      how the MPU-9250 is wired, default spi\n"
     "  --start    first second of the trial to use, default 0\n"
     "  --seconds  length of the piece to use, default: all\n"
     "  --scalar, --filter  the IMU loop's arithmetic and orientation filter while recording (as\n"
-    "             replay's; the trace does not depend on them)\n";
+    "             replay's; the trace does not depend on them)\n"
+    "  --calibration CAL.json  the driver applies it (firmware/hosted/README.md); the trace\n"
+    "             records it in a `calibration mpu9250` header line\n"
+    "  --poll-us N  no INT line: data-ready polled from INT_STATUS every N us (as the Linux\n"
+    "             program's bus.data_ready = poll); replay polls the same way\n";
 
 const char kReplayHelp[] =
     "usage: host-sim replay TRACE --out OUT.csv [--scalar float|double|fixed] [--filter "
     "madgwick|best]\n"
+    "                       [--calibration CAL.json]\n"
     "\n"
     "Replays TRACE through the node's driver and IMU loop and writes t_s,qw,qx,qy,qz per 100 Hz\n"
     "tick (t_s from the first sample). Stops with the trace line and what differed when the\n"
-    "firmware does something the trace does not hold; records left over are an error too.\n"
+    "firmware does something the trace does not hold; records left over are an error too. A\n"
+    "trace whose clock or edge times go back, or whose successful read holds no data, is refused\n"
+    "with its line (hal/replay/TRACE_FORMAT.md).\n"
     "  --scalar   arithmetic of the orientation loop, default float (the node's)\n"
     "  --filter   the loop's orientation filter (ImuNode's setting): madgwick (default, RK4) or\n"
-    "             best (the project's OrientEskf, as host-sim orient --filter best)\n";
+    "             best (the project's OrientEskf, as host-sim orient --filter best)\n"
+    "  --calibration CAL.json  the driver applies this instead of the trace's `calibration\n"
+    "             mpu9250` line (by default the trace's, none: no calibration)\n";
 
 const char kEvalHelp[] =
     "usage: host-sim eval-replay [DIR] [--bus spi|i2c] [--scalar float|double|fixed] [--tol DEG]\n"
@@ -59,11 +71,11 @@ const char kEvalHelp[] =
 
 struct Args {
   std::vector<std::string> pos;
-  std::string out;
+  std::string out, calibration;
   NodeBus bus = NodeBus::kSpi;
   ScalarKind scalar = ScalarKind::kFloat;
   kernels::OrientFilterKind filter = kernels::OrientFilterKind::kMadgwick;
-  double start_s = 0.0, seconds = -1.0, tol_deg = 0.5;
+  double start_s = 0.0, seconds = -1.0, tol_deg = 0.5, poll_us = 0.0;
 };
 
 // Returns -1 to go on, else the exit code.
@@ -89,10 +101,10 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
     if (s == "--help" || s == "-h") {
       std::fputs(help, stdout);
       return 0;
-    } else if (s == "--out") {
+    } else if (s == "--out" || s == "--calibration") {
       const char* v = value();
       if (!v) return 2;
-      a.out = v;
+      (s == "--out" ? a.out : a.calibration) = v;
     } else if (s == "--bus") {
       const char* v = value();
       if (!v) return 2;
@@ -124,6 +136,12 @@ int parse_args(const char* cmd, const char* help, int argc, char** argv, Args& a
       if (!number(a.seconds)) return 2;
     } else if (s == "--tol") {
       if (!number(a.tol_deg)) return 2;
+    } else if (s == "--poll-us") {
+      if (!number(a.poll_us)) return 2;
+      if (a.poll_us < 1 || a.poll_us > 10000 || a.poll_us != std::floor(a.poll_us)) {
+        std::fprintf(stderr, "%s: --poll-us takes a whole number of us 1..10000\n", cmd);
+        return 2;
+      }
     } else if (!s.empty() && s[0] == '-') {
       std::fprintf(stderr, "%s: unknown option '%s'\n%s", cmd, s.c_str(), help);
       return 2;
@@ -160,17 +178,20 @@ ImuRecording cut(const ImuRecording& in, double start_s, double seconds) {
 bool load_100hz(const std::string& path, ImuRecording& rec, std::string& err) {
   ImuRecording raw;
   if (!load_imu_recording(path, raw, err)) return false;
-  rec = std::fabs(raw.rate_hz - 100.0) > 1e-9 ? resample(raw, 100.0) : raw;
-  return true;
+  if (std::fabs(raw.rate_hz - 100.0) <= 1e-9) {
+    rec = std::move(raw);
+    return true;
+  }
+  return resample(raw, 100.0, rec, err);
 }
 
 void print_counters(const NodeRunResult& r) {
   const auto& c = r.counters;
   std::printf(
       "ticks %u, samples %u, missed data-ready %u, no new data %u, bus faults %u, stuck %u, "
-      "saturated %u, mag overflow %u, recoveries %u\n",
+      "saturated %u, mag overflow %u, clock steps back %u, recoveries %u\n",
       c.ticks, c.samples, c.missed_data_ready, c.no_new_data, c.bus_faults, c.stuck, c.saturated,
-      c.mag_overflow, c.recoveries);
+      c.mag_overflow, c.clock_backwards, c.recoveries);
 }
 
 }  // namespace
@@ -200,6 +221,17 @@ int cmd_record_broad(int argc, char** argv) {
     opt.producer += buf;
   }
   opt.producer += ")";
+  if (!a.calibration.empty()) {
+    hosted::CalibrationFile cal;
+    if (!hosted::load_calibration(a.calibration, cal, err)) {
+      std::fprintf(stderr, "record-broad: %s\n", err.c_str());
+      return 1;
+    }
+    opt.calibrated = true;
+    opt.calibration = hosted::to_driver(cal);
+    opt.calibration_sensor = cal.sensor;
+  }
+  opt.poll_interval_us = static_cast<std::uint32_t>(a.poll_us);
   trace::Trace t;
   NodeRunResult res;
   if (!record_node(rec, opt, t, res, err) || !trace::save_trace(a.out, t, err)) {
@@ -226,7 +258,17 @@ int cmd_replay(int argc, char** argv) {
     return 1;
   }
   NodeRunResult res;
-  if (!replay_node(t, a.pos[0], a.scalar, res, err, a.filter)) {
+  drivers::mpu9250::Calibration cal;
+  if (!a.calibration.empty()) {
+    hosted::CalibrationFile file;
+    if (!hosted::load_calibration(a.calibration, file, err)) {
+      std::fprintf(stderr, "replay: %s\n", err.c_str());
+      return 1;
+    }
+    cal = hosted::to_driver(file);
+  }
+  if (!replay_node(t, a.pos[0], a.scalar, res, err, a.filter,
+                   a.calibration.empty() ? nullptr : &cal)) {
     std::fprintf(stderr, "replay: %s\n", err.c_str());
     return 1;
   }
@@ -243,23 +285,18 @@ int cmd_replay(int argc, char** argv) {
 int cmd_eval_replay(int argc, char** argv) {
   Args a;
   if (const int rc = parse_args("eval-replay", kEvalHelp, argc, argv, a); rc >= 0) return rc;
-  if (a.pos.size() > 1) {
+  if (a.pos.size() > 1 || !a.calibration.empty() || a.poll_us > 0) {
     std::fputs(kEvalHelp, stderr);
     return 2;
   }
   const std::string dir = a.pos.empty() ? "../shared/data/broad" : a.pos[0];
   std::vector<std::string> files;
-  if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d)) {
-      const std::string n = e->d_name;
-      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".mat") == 0) files.push_back(dir + "/" + n);
-    }
-    closedir(d);
-  } else {
-    std::fprintf(stderr, "eval-replay: cannot open directory %s\n", dir.c_str());
+  std::string list_err;
+  if (!list_files(dir, ".mat", files, list_err)) {
+    std::fprintf(stderr, "eval-replay: %s\n", list_err.c_str());
     return 1;
   }
-  std::sort(files.begin(), files.end());
+  for (std::string& f : files) f = dir + "/" + f;
   if (files.empty()) {
     std::fprintf(stderr, "eval-replay: no .mat files in %s\n", dir.c_str());
     return 1;

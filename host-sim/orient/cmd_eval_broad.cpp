@@ -1,6 +1,5 @@
 // host-sim eval-broad: the orientation filters on every BROAD trial of a folder, with BROAD's error
 // measure; a table per trial and per group of trials.json, and the same as JSON.
-#include <dirent.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "io/cli.hpp"
+#include "io/dir_list.hpp"
 #include "io/imu_recording.hpp"
 #include "io/json.hpp"
 #include "orient/broad_error.hpp"
@@ -26,6 +27,7 @@ const char kHelp[] =
     "usage: host-sim eval-broad [DIR] [--json OUT.json] [--filters F1,F2] [--scalars S1,S2]\n"
     "                           [--beta B | --beta-grid B1,B2,...] [--6d] [--rate HZ] "
     "[--best-params P]\n"
+    "                           [--calibration CAL.json]\n"
     "\n"
     "Runs the filters on every trial (*.mat) in DIR (default ../shared/data/broad) and prints the\n"
     "total, heading and inclination RMSE [deg] per trial and per group of DIR/trials.json (when\n"
@@ -35,9 +37,11 @@ const char kHelp[] =
     "  --beta      one gain for all filters [rad/s] (default: the filters' default, 0.08)\n"
     "  --beta-grid several gains: each filter at each gain; prints the mean total RMSE per gain\n"
     "  --6d        no magnetometer (inclination is the measure that matters then)\n"
-    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate)\n"
+    "  --rate HZ   resample each trial to HZ first (anti-aliased; 100 = the node's rate; a trial\n"
+    "              that would then hold more than 10^7 samples is an error)\n"
     "  --best-params name=value,...  overrides of the best filter's parameters (OrientEskfParams,\n"
-    "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n";
+    "              SI units); the gains --beta/--beta-grid do not apply to it (run once)\n"
+    "  --calibration CAL.json  applied to every trial first (before --rate), as the driver does\n";
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -82,7 +86,7 @@ int cmd_eval_broad(int argc, char** argv) {
   std::string dir = "../shared/data/broad", json_out = "eval-broad.json";
   std::vector<std::string> filters = {"madgwick-euler", "madgwick-rk4", "best"},
                            scalars = {"double"};
-  std::string best_params;
+  std::string best_params, cal_path;
   std::vector<double> betas = {0.08};
   bool six_d = false;
   bool dir_set = false;
@@ -117,6 +121,8 @@ int cmd_eval_broad(int argc, char** argv) {
       }
     } else if (a == "--6d") {
       six_d = true;
+    } else if (a == "--calibration") {
+      cal_path = value();
     } else if (a == "--rate") {
       const std::string v = value();
       if (!parse_number(v.c_str(), rate_hz) || !(rate_hz > 0)) {
@@ -171,17 +177,11 @@ int cmd_eval_broad(int argc, char** argv) {
 
   // Trials: every *.mat in DIR, sorted by name.
   std::vector<std::string> files;
-  if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d)) {
-      const std::string n = e->d_name;
-      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".mat") == 0) files.push_back(n);
-    }
-    closedir(d);
-  } else {
-    std::fprintf(stderr, "eval-broad: cannot open directory %s\n", dir.c_str());
+  std::string list_err;
+  if (!list_files(dir, ".mat", files, list_err)) {
+    std::fprintf(stderr, "eval-broad: %s\n", list_err.c_str());
     return 1;
   }
-  std::sort(files.begin(), files.end());
   if (files.empty()) {
     std::fprintf(stderr, "eval-broad: no .mat trials in %s\n", dir.c_str());
     return 1;
@@ -213,12 +213,21 @@ int cmd_eval_broad(int argc, char** argv) {
     std::fprintf(stderr, "[%zu/%zu] %s\n", k + 1, files.size(), files[k].c_str());
     ImuRecording rec;
     std::string err;
-    if (!load_imu_recording(path, rec, err)) {
+    if (!load_imu_recording(path, rec, err) ||
+        (!cal_path.empty() && !apply_calibration_file(rec, cal_path, err))) {
       std::fprintf(stderr, "eval-broad: %s\n", err.c_str());
       ++failures;
       continue;
     }
-    if (rate_hz > 0) rec = resample(rec, rate_hz);
+    if (rate_hz > 0) {
+      ImuRecording at_rate;
+      if (!resample(rec, rate_hz, at_rate, err)) {
+        std::fprintf(stderr, "eval-broad: %s\n", err.c_str());
+        ++failures;
+        continue;
+      }
+      rec = std::move(at_rate);
+    }
     if (!rec.has_reference()) {
       std::fprintf(stderr, "eval-broad: %s: no opt_quat reference, skipped\n", path.c_str());
       ++failures;

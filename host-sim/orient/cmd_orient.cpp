@@ -4,6 +4,7 @@
 #include <cstring>
 #include <string>
 
+#include "calibration/calibrate.hpp"
 #include "commands.hpp"
 #include "io/cli.hpp"
 #include "io/imu_recording.hpp"
@@ -14,7 +15,7 @@ namespace {
 
 const char kOrientHelp[] =
     "usage: host-sim orient [--filter madgwick-euler|madgwick-rk4|best] [--beta B] [--scalar "
-    "double|float|fixed] [--6d] [--best-params P] IN --out OUT.csv\n"
+    "double|float|fixed] [--6d] [--best-params P] [--calibration CAL.json] IN --out OUT.csv\n"
     "\n"
     "Runs the orientation filter over IN at IN's own rate and writes OUT.csv with a header and one "
     "row\n"
@@ -22,18 +23,22 @@ const char kOrientHelp[] =
     "IN: a BROAD trial (.mat) or a CSV with columns t_s,gx,gy,gz,ax,ay,az,mx,my,mz (rad/s, m/s^2, "
     "uT).\n"
     "The filter starts from the orientation of the first accelerometer+magnetometer sample.\n"
+    "IN is checked (README.md): .mat fields real numeric matrices of the right shape, numbers\n"
+    "strict decimal, times increasing, at most 10^7 samples; an error names the file and field.\n"
     "  --filter   default madgwick-rk4 (the node's default filter)\n"
     "  --beta     gradient gain [rad/s], default 0.08\n"
     "  --scalar   arithmetic of the kernel, default double\n"
     "  --6d       ignore the magnetometer\n"
     "  --best-params name=value,...  overrides of the best filter's parameters "
-    "(OrientEskfParams)\n";
+    "(OrientEskfParams)\n"
+    "  --calibration  apply CAL.json (firmware/hosted/README.md) to IN first, as the driver "
+    "does\n";
 
 }  // namespace
 
 int cmd_orient(int argc, char** argv) {
   OrientOptions opt;
-  std::string in, out;
+  std::string in, out, cal_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> const char* {
@@ -76,6 +81,8 @@ int cmd_orient(int argc, char** argv) {
       }
     } else if (a == "--out") {
       out = value("--out");
+    } else if (a == "--calibration") {
+      cal_path = value("--calibration");
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "orient: unknown option '%s'\n%s", a.c_str(), kOrientHelp);
       return 2;
@@ -93,7 +100,8 @@ int cmd_orient(int argc, char** argv) {
 
   ImuRecording rec;
   std::string err;
-  if (!load_imu_recording(in, rec, err)) {
+  if (!load_imu_recording(in, rec, err) ||
+      (!cal_path.empty() && !apply_calibration_file(rec, cal_path, err))) {
     std::fprintf(stderr, "orient: %s\n", err.c_str());
     return 1;
   }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -152,8 +153,9 @@ TEST_P(DriverTest, CalibrationIsApplied) {
   cal.gyro_bias_rad_s[2] = 0.5f;
   cal.accel_offset_m_s2[0] = 0.5f;
   cal.accel_scale[1] = 2.0f;
-  cal.mag_offset_uT[0] = 12.0f;
-  cal.mag_scale[2] = 0.5f;
+  cal.mag_hard_iron_uT[0] = 12.0f;
+  cal.mag_soft_iron[2][2] = 0.5f;
+  cal.mag_soft_iron[1][0] = 0.25f;  // soft iron couples the axes: y += 0.25 (x - 12)
   drv->set_calibration(cal);
   start();
   mpu::Sample s;
@@ -164,6 +166,7 @@ TEST_P(DriverTest, CalibrationIsApplied) {
   EXPECT_NEAR(s.acc_m_s2[0], w.acc_m_s2(0) - 0.5, 2e-3);
   EXPECT_NEAR(s.acc_m_s2[1], 2.0 * w.acc_m_s2(1), 5e-3);
   EXPECT_NEAR(s.mag_uT[0], w.mag_uT(0) - 12.0, 0.1);
+  EXPECT_NEAR(s.mag_uT[1], w.mag_uT(1) + 0.25 * (w.mag_uT(0) - 12.0), 0.1);
   EXPECT_NEAR(s.mag_uT[2], 0.5 * w.mag_uT(2), 0.1);
 }
 
@@ -226,9 +229,25 @@ TEST_P(DriverTest, StuckData) {
   EXPECT_EQ(got[2], mpu::Status::kOk);
   EXPECT_EQ(got[3], mpu::Status::kStuckData);
   EXPECT_EQ(got[5], mpu::Status::kStuckData);
+  // Flagged until two reads in a row change (one change may be a reset's zeros).
   bench->model().faults().stuck = false;
   ASSERT_EQ(wait(), hal::Status::kOk);
+  EXPECT_EQ(drv->read(s), mpu::Status::kStuckData);
+  ASSERT_EQ(wait(), hal::Status::kOk);
   EXPECT_EQ(drv->read(s), mpu::Status::kOk);
+  // Re-initialising does not clear it.
+  bench->model().faults().stuck = true;
+  mpu::Status last = mpu::Status::kOk;
+  for (int k = 0; k < 5; ++k) {
+    ASSERT_EQ(wait(), hal::Status::kOk);
+    last = drv->read(s);
+  }
+  ASSERT_EQ(last, mpu::Status::kStuckData);
+  ASSERT_EQ(drv->recover(), mpu::Status::kOk);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(wait(), hal::Status::kOk);
+    EXPECT_EQ(drv->read(s), mpu::Status::kStuckData) << k;
+  }
 }
 
 TEST_P(DriverTest, SaturationInjectedAndNatural) {
@@ -431,7 +450,7 @@ TEST(ImuNode, FaultStatusesAreCountedApart) {
   b.start(10000);
   ASSERT_EQ(node.tick(), app::TickResult::kSample);
   b.model().faults().saturate = true;
-  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  EXPECT_EQ(node.tick(), app::TickResult::kNoSample);  // full scale: not used
   b.model().faults().saturate = false;
   b.model().faults().mag_overflow = true;
   EXPECT_EQ(node.tick(), app::TickResult::kSample);
@@ -444,7 +463,134 @@ TEST(ImuNode, FaultStatusesAreCountedApart) {
   EXPECT_EQ(c.saturated, 1u);
   EXPECT_EQ(c.mag_overflow, 1u);
   EXPECT_EQ(c.bus_faults, 1u);
-  EXPECT_EQ(c.samples, 4u);
+  EXPECT_EQ(c.samples, 3u);
+}
+
+}  // namespace
+
+namespace {
+
+// A chip whose output registers freeze for good. Re-initialising it (every 10 failed ticks) once
+// reset the stuck detector, so 710 of 1000 ticks passed the frozen sample on as good data.
+TEST(ImuNode, AStuckChipStaysFlaggedAcrossReinitialisations) {
+  Mpu9250Bench b;
+  b.set_samples(samples(1200), 100.0);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuNode<float> node(d, b.gpio(), b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  for (int k = 0; k < 50; ++k) ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  b.model().faults().stuck = true;
+  int good = 0, ticks = 0;
+  while (ticks < 1000 && node.counters().ticks < 1150) {
+    const app::TickResult r = node.tick();
+    ASSERT_NE(r, app::TickResult::kStopped);
+    good += r == app::TickResult::kSample;
+    ++ticks;
+  }
+  // The first stuck_after_reads - 1 identical reads cannot be told from a chip at rest.
+  std::printf("[ stuck ] %d of %d frozen ticks gave a sample, %u recoveries\n", good, ticks,
+              node.counters().recoveries);
+  EXPECT_LE(good, mpu::Config{}.stuck_after_reads - 1) << "of " << ticks << " stuck ticks";
+  EXPECT_GE(node.counters().recoveries, 90u);
+  EXPECT_GE(node.counters().stuck, 900u);
+  b.model().faults().stuck = false;  // changing data again: good at once
+  node.tick();
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+}
+
+// A gyro at full scale is no measurement of the motion (the axis clipped): the sample is not used,
+// counted (the model's saturate fault clips ACCEL_X and GYRO_Z).
+TEST(ImuNode, ASaturatedGyroSampleIsCountedAndNotUsed) {
+  Mpu9250Bench b;
+  b.set_samples(samples(50), 100.0);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuNode<double> node(d, b.gpio(), b.clock());
+  ASSERT_EQ(node.init(), mpu::Status::kOk);
+  b.start(10000);
+  ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  ASSERT_EQ(node.tick(), app::TickResult::kSample);
+  const app::ImuNodeCounters before = node.counters();
+  const auto q = node.q_nav_body();
+  b.model().faults().saturate = true;
+  EXPECT_EQ(node.tick(), app::TickResult::kNoSample);
+  EXPECT_EQ(node.last_read_status(), mpu::Status::kSaturated);
+  EXPECT_EQ(node.q_nav_body(), q);  // the filter did not see it
+  b.model().faults().saturate = false;
+  EXPECT_EQ(node.tick(), app::TickResult::kSample);
+  EXPECT_EQ(node.counters().saturated, before.saturated + 1);
+  EXPECT_EQ(node.counters().samples, before.samples + 1);
+  EXPECT_EQ(node.counters().recoveries, 0u);  // a range overrun is not a chip fault
+}
+
+// An accelerometer past full scale (12 g against +-8 g) while the gyro is in range: the sample is
+// kept for its rate, its clipped accelerometer replaced by the last one within range.
+TEST(ImuUnit, AClippedAccelerometerIsReplacedByTheLastOneInRange) {
+  Mpu9250Bench b;
+  auto v = samples(5);
+  v[2].acc_m_s2.z() = 12 * 9.80665;
+  b.set_samples(v, 100.0);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuUnit unit(d, b.gpio(), b.clock());
+  ASSERT_EQ(unit.init(), mpu::Status::kOk);
+  b.start(10000);
+  app::ImuNodeCounters c;
+  for (int k = 0; k < 2; ++k) ASSERT_EQ(unit.wait_and_read(c), app::ImuRead::kSample);
+  const mpu::Sample in_range = unit.sample();
+  ASSERT_EQ(unit.wait_and_read(c), app::ImuRead::kSample);
+  EXPECT_EQ(unit.last_read_status(), mpu::Status::kSaturated);
+  EXPECT_TRUE(unit.sample().flags & mpu::kSampleAccSaturated);
+  EXPECT_FALSE(unit.sample().flags & mpu::kSampleGyrSaturated);
+  EXPECT_EQ(unit.sample().raw_acc[2], 32767);  // what the chip said, kept for logs
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(unit.sample().acc_m_s2[i], in_range.acc_m_s2[i]) << i;
+  EXPECT_NEAR(unit.sample().gyr_rad_s[2], static_cast<float>(v[2].gyr_rad_s.z()), 2e-3f);
+  EXPECT_EQ(c.saturated, 1u);
+  ASSERT_EQ(unit.wait_and_read(c), app::ImuRead::kSample);
+  EXPECT_NEAR(unit.sample().acc_m_s2[2], static_cast<float>(v[3].acc_m_s2.z()), 0.01f);
+}
+
+/// Passes the bench's GPIO through, but answers edge number `at` with time `t_edge_us`.
+struct EdgeTimeAt : hal::Gpio {
+  hal::Gpio& in;
+  int at;
+  std::uint64_t t_edge_us;
+  int n = 0;
+  EdgeTimeAt(hal::Gpio& g, int a, std::uint64_t t) : in(g), at(a), t_edge_us(t) {}
+  hal::Status set(std::uint32_t l, bool v) override { return in.set(l, v); }
+  hal::Status get(std::uint32_t l, bool& v) override { return in.get(l, v); }
+  hal::Status wait_edge(std::uint32_t l, hal::Edge e, std::uint32_t to, std::uint64_t& t) override {
+    const hal::Status s = in.wait_edge(l, e, to, t);
+    if (++n == at && s == hal::Status::kOk) t = t_edge_us;
+    return s;
+  }
+};
+
+// A live clock that steps back (a driver bug, a misconfigured clock) never makes the loop's time
+// go back or wrap: the time is held, the step counted and flagged for that tick.
+TEST(ImuUnit, AnEdgeTimeGoingBackwardsIsHeldCountedAndFlagged) {
+  Mpu9250Bench b;
+  b.set_samples(samples(40), 100.0);
+  EdgeTimeAt gpio(b.gpio(), 20, 1);
+  mpu::Mpu9250 d(b.spi(), Mpu9250Bench::kSpiCs, b.clock());
+  app::ImuUnit unit(d, gpio, b.clock());
+  ASSERT_EQ(unit.init(), mpu::Status::kOk);
+  b.start(10000);
+  app::ImuNodeCounters c;
+  std::uint64_t last = 0;
+  int held_at = -1, reads = 0, samples_read = 0;
+  for (app::ImuRead r; (r = unit.wait_and_read(c)) != app::ImuRead::kStopped; ++reads) {
+    EXPECT_GE(unit.t_us(), last) << "read " << reads;
+    if (unit.time_held()) {
+      EXPECT_EQ(held_at, -1) << "held twice";
+      held_at = reads;
+      EXPECT_EQ(unit.t_us(), last);  // the previous tick's time, not 1
+    }
+    last = unit.t_us();
+    samples_read += r == app::ImuRead::kSample;
+  }
+  EXPECT_EQ(held_at, 19);
+  EXPECT_EQ(c.clock_backwards, 1u);
+  EXPECT_EQ(samples_read, 40);
 }
 
 }  // namespace

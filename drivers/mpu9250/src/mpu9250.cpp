@@ -1,5 +1,7 @@
 #include "bracelet/drivers/mpu9250/mpu9250.hpp"
 
+#include <cmath>
+
 namespace bracelet::drivers::mpu9250 {
 
 namespace {
@@ -117,9 +119,10 @@ Status Mpu9250::init_mag() {
 }
 
 Status Mpu9250::init() {
+  // The stuck detector (last_motion_, identical_reads_) is kept: a chip whose registers froze stays
+  // flagged through re-initialisations until it delivers changing data.
   initialised_ = false;
-  have_last_motion_ = false;
-  identical_reads_ = 0;
+  ready_polled_ = false;
   who_am_i_ = 0;
   mag_wia_ = 0;
   Status st;
@@ -129,11 +132,13 @@ Status Mpu9250::init() {
   if (who_am_i_ != kWhoAmIMpu9250 && who_am_i_ != kWhoAmIMpu9255) return Status::kWrongChip;
   if ((st = write_reg(reg::kPwrMgmt1, bits::kPwr1ClkAuto)) != Status::kOk) return st;
   if ((st = write_reg(reg::kPwrMgmt2, 0x00)) != Status::kOk) return st;
+  const std::uint8_t latch = config_.latch_int ? bits::kIntPinLatchIntEn : 0;
   if (spi_) {
     st = write_reg(reg::kUserCtrl, bits::kUserI2cMstEn | bits::kUserI2cIfDis);
+    if (st == Status::kOk && latch) st = write_reg(reg::kIntPinCfg, latch);
   } else {
     if ((st = write_reg(reg::kUserCtrl, 0x00)) != Status::kOk) return st;
-    st = write_reg(reg::kIntPinCfg, bits::kIntPinBypassEn);
+    st = write_reg(reg::kIntPinCfg, static_cast<std::uint8_t>(bits::kIntPinBypassEn | latch));
   }
   if (st != Status::kOk) return st;
   if (config_.use_magnetometer && (st = init_mag()) != Status::kOk) return st;
@@ -160,16 +165,20 @@ void Mpu9250::convert(const std::uint8_t* imu, const std::uint8_t* mag, Sample& 
   // imu: INT_STATUS, ACCEL_X/Y/Z (H, L), TEMP (H, L), GYRO_X/Y/Z (H, L).
   const float acc_scale = kStandardGravity_m_s2 / accel_lsb_per_g(config_.accel_range);
   const float gyr_scale = kDegToRad / gyro_lsb_per_dps(config_.gyro_range);
+  // The full scales in SI: a calibrated value at or beyond them is no measurement either.
+  const float acc_fs = 32768.0f * acc_scale, gyr_fs = 32768.0f * gyr_scale;
   out.flags = 0;
-  if (!(imu[0] & bits::kIntStatusRawDataRdy)) out.flags |= kSampleNotNew;
+  if (!(imu[0] & bits::kIntStatusRawDataRdy) && !ready_polled_) out.flags |= kSampleNotNew;
   for (int i = 0; i < 3; ++i) {
     out.raw_acc[i] = be16(imu + 1 + 2 * i);
     out.raw_gyr[i] = be16(imu + 9 + 2 * i);
-    if (at_full_scale(out.raw_acc[i])) out.flags |= kSampleAccSaturated;
-    if (at_full_scale(out.raw_gyr[i])) out.flags |= kSampleGyrSaturated;
     out.acc_m_s2[i] = (static_cast<float>(out.raw_acc[i]) * acc_scale - cal_.accel_offset_m_s2[i]) *
                       cal_.accel_scale[i];
     out.gyr_rad_s[i] = static_cast<float>(out.raw_gyr[i]) * gyr_scale - cal_.gyro_bias_rad_s[i];
+    if (at_full_scale(out.raw_acc[i]) || !(std::fabs(out.acc_m_s2[i]) < acc_fs))
+      out.flags |= kSampleAccSaturated;
+    if (at_full_scale(out.raw_gyr[i]) || !(std::fabs(out.gyr_rad_s[i]) < gyr_fs))
+      out.flags |= kSampleGyrSaturated;
   }
   out.raw_temp = be16(imu + 7);
   out.temp_c = static_cast<float>(out.raw_temp) / kTempLsbPerDegC + kTempOffsetDegC;
@@ -190,10 +199,24 @@ void Mpu9250::convert(const std::uint8_t* imu, const std::uint8_t* mag, Sample& 
   }
   // AK8963 axes in the accel/gyro frame: x_mpu = y_ak, y_mpu = x_ak, z_mpu = -z_ak.
   const float m_mpu[3] = {m_ak[1], m_ak[0], -m_ak[2]};
+  const float d[3] = {m_mpu[0] - cal_.mag_hard_iron_uT[0], m_mpu[1] - cal_.mag_hard_iron_uT[1],
+                      m_mpu[2] - cal_.mag_hard_iron_uT[2]};
   for (int i = 0; i < 3; ++i) {
-    out.mag_uT[i] = (m_mpu[i] - cal_.mag_offset_uT[i]) * cal_.mag_scale[i];
+    const float* w = cal_.mag_soft_iron[i];
+    out.mag_uT[i] = w[0] * d[0] + w[1] * d[1] + w[2] * d[2];
   }
   out.mag_valid = true;
+}
+
+Status Mpu9250::poll_data_ready(bool& ready) {
+  ready = false;
+  if (!initialised_) return Status::kNotInitialised;
+  std::uint8_t status = 0;
+  const Status st = read_regs(reg::kIntStatus, &status, 1, true);
+  if (st != Status::kOk) return st;
+  if (status & bits::kIntStatusRawDataRdy) ready_polled_ = true;
+  ready = ready_polled_;
+  return Status::kOk;
 }
 
 Status Mpu9250::read(Sample& out) {
@@ -209,6 +232,7 @@ Status Mpu9250::read(Sample& out) {
   }
   if (st != Status::kOk) return st;
   convert(buf, with_mag ? buf + kImuBurstBytes : nullptr, out);
+  ready_polled_ = false;
 
   // Stuck: the same accel and gyro bytes read after read.
   const std::uint8_t* motion_bytes[2] = {buf + 1, buf + 9};
@@ -220,10 +244,23 @@ Status Mpu9250::read(Sample& out) {
     }
   }
   have_last_motion_ = true;
-  identical_reads_ = same ? static_cast<std::uint16_t>(identical_reads_ + 1) : 0;
-  if (config_.stuck_after_reads > 0 && identical_reads_ + 1 >= config_.stuck_after_reads) {
-    out.flags |= kSampleStuck;
+  if (!same) {
+    identical_reads_ = 0;
+    if (changes_in_a_row_ < 2) ++changes_in_a_row_;
+  } else {
+    if (identical_reads_ < 0xFFFF) ++identical_reads_;  // saturates: stuck for 11 min stays stuck
+    changes_in_a_row_ = 0;
   }
+  if (config_.stuck_after_reads == 0) {
+    stuck_ = false;
+  } else if (identical_reads_ + 1 >= config_.stuck_after_reads) {
+    stuck_ = true;
+  } else if (changes_in_a_row_ >= 2) {
+    // Two changes in a row: live data again. One is not enough: a re-initialised chip's output
+    // registers read zeros until its first sample, a change from the frozen values.
+    stuck_ = false;
+  }
+  if (stuck_) out.flags |= kSampleStuck;
 
   if (out.flags & kSampleNotNew) return Status::kNoNewData;
   if (out.flags & kSampleStuck) return Status::kStuckData;

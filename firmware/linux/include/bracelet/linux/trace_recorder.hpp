@@ -1,5 +1,5 @@
 // `bracelet --record TRACE`: wrappers around the node's HAL that pass every call through and write
-// it as a bus-traffic trace, text format version 1 (host-sim/trace/TRACE_FORMAT.md), so that
+// it as a bus-traffic trace, text format version 1 (hal/replay/TRACE_FORMAT.md), so that
 // `host-sim replay TRACE` runs the same loop on a PC. The firmware may not include host-sim, so
 // this is its own small writer of that format; tests/targets parse and replay its output with
 // host-sim's reader. Lines are flushed in blocks; close() writes the `end N` line. A recording the
@@ -25,9 +25,11 @@ class TraceRecorder {
   TraceRecorder& operator=(const TraceRecorder&) = delete;
 
   /// Creates `path` and writes the header: producer, the `device` lines given (without the
-  /// word "device"), `---`. False with `error` naming the path.
+  /// word "device"), the `calibration` lines given (without the word; hosted's
+  /// calibration_trace_text() after the device's name), `---`. False with `error` naming the path.
   bool open(const std::string& path, const std::string& producer,
-            const std::vector<std::string>& devices, std::string& error);
+            const std::vector<std::string>& devices, std::string& error,
+            const std::vector<std::string>& calibrations = {});
   bool is_open() const { return f_ != nullptr; }
   /// Writes `end N` and closes. False (with `error`) when a write failed at any time.
   bool close(std::string& error);
