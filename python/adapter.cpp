@@ -398,10 +398,11 @@ kernels::ArmParams<double> arm_params(const ArmGeometry& g) {
       "shoulder_nominal_m",     "upper_arm_length_m", "forearm_length_m",    "upper_arm.offset_m",
       "upper_arm.tag_offset_m", "forearm.offset_m",   "forearm.tag_offset_m"};
   for (const auto& [key, v] : g) {
+    if (key == "still_s") continue;  // the recording's, not the geometry's (still_of)
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
       bad("arm: unknown key '" + key +
           "' (shoulder_nominal_m, upper_arm_length_m, forearm_length_m, upper_arm.offset_m, "
-          "upper_arm.tag_offset_m, forearm.offset_m, forearm.tag_offset_m)");
+          "upper_arm.tag_offset_m, forearm.offset_m, forearm.tag_offset_m, still_s)");
     const bool scalar = key == "upper_arm_length_m" || key == "forearm_length_m";
     if (v.size() != (scalar ? 1u : 3u))
       bad("arm: '" + key + "' takes " + (scalar ? "one number" : "3 numbers"));
@@ -490,7 +491,9 @@ k::ImuUwbParams<double> imu_uwb_params(double dt, double beta, const std::string
   p.gyr_bias_ua_rad_s = b_ua;
   p.gyr_bias_fa_rad_s = b_fa;
   std::string error;
-  if (fixes == "paper") {
+  if (fixes == "paper") {  // as the paper's authors ran it (host-sim's imu_uwb)
+    p.fixes = k::ImuUwbFixes::as_run();
+  } else if (fixes == "literal") {  // as printed (imu_uwb_literal)
     p.fixes = k::ImuUwbFixes::paper();
   } else if (fixes == "corrected") {
     p.fixes = k::ImuUwbFixes::corrected();
@@ -622,6 +625,8 @@ RecordingArrays read_recording(const std::string& dir) {
     a.anchors.block<1, 3>(r, 1) = rec.anchors[i].p_nav_m.transpose();
   }
   a.arm = arm_geometry(rec.arm);
+  const hostsim::Json* still = rec.arm_extra.is_object() ? rec.arm_extra.find("still_s") : nullptr;
+  if (still != nullptr && still->is_number()) a.arm["still_s"] = {still->as_number()};
   for (auto [rows, out] :
        {std::pair{&rec.imu_ua, &a.imu_upper_arm}, {&rec.imu_fa, &a.imu_forearm}}) {
     out->resize(static_cast<Eigen::Index>(rows->size()), 10);
@@ -681,6 +686,13 @@ hostsim::Recording to_recording(const RecordingArrays& a) {
     rec.anchors.push_back(an);
   }
   rec.arm = arm_params(a.arm);
+  const auto still = a.arm.find("still_s");
+  if (still != a.arm.end()) {
+    if (still->second.size() != 1 || !(still->second[0] >= 0 && still->second[0] < 3600))
+      bad("arm: 'still_s' takes one number of seconds in [0, 3600)");
+    rec.arm_extra = hostsim::Json::object();
+    rec.arm_extra.set("still_s", hostsim::Json::number(still->second[0]));
+  }
   for (auto [m, out, name] : {std::tuple{&a.imu_upper_arm, &rec.imu_ua, "imu_upper_arm"},
                               {&a.imu_forearm, &rec.imu_fa, "imu_forearm"}}) {
     finite_rows(*m, name);
@@ -728,7 +740,7 @@ hostsim::Recording to_recording(const RecordingArrays& a) {
 }
 
 ArmRun run_arm(const RecordingArrays& arrays, const std::string& method, bool init_from_reference,
-               double still_s, double beta_rad_s, const Settings& best) {
+               double still_s, double beta_rad_s, const Settings& best, bool mount_calibration) {
   const hostsim::Recording rec = to_recording(arrays);
   if (!(still_s >= 0) || !std::isfinite(still_s)) bad("still_s must be >= 0");
   hostsim::sim::ArmEstimate est;
@@ -738,6 +750,8 @@ ArmRun run_arm(const RecordingArrays& arrays, const std::string& method, bool in
     hostsim::fusion::FusionRunOptions opt;
     opt.init_from_reference = init_from_reference;
     opt.still_s = still_s;
+    opt.mount = mount_calibration ? hostsim::sim::MountSource::kCalibrate
+                                  : hostsim::sim::MountSource::kNone;
     opt.params = fusion_params(0.01, best);  // run_fusion sets the period from the recording
     hostsim::fusion::FusionRunResult r;
     if (!hostsim::fusion::run_fusion(rec, opt, r, error)) bad(error);
@@ -746,10 +760,12 @@ ArmRun run_arm(const RecordingArrays& arrays, const std::string& method, bool in
     hostsim::sim::EvalOptions opt;
     if (!hostsim::sim::parse_arm_method(method, opt.method))
       bad("method '" + method +
-          "': not imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_corrected or best");
+          "': not imu_euler, imu_rk4, uwb, imu_uwb, imu_uwb_literal, imu_uwb_corrected or best");
     if (!best.empty()) bad("settings: only best takes them");
     opt.init_from_reference = init_from_reference;
     opt.still_s = still_s;
+    opt.mount = mount_calibration ? hostsim::sim::MountSource::kCalibrate
+                                  : hostsim::sim::MountSource::kNone;
     opt.beta_rad_s = beta_rad_s;
     if (!hostsim::sim::run_arm_method(rec, opt, est, error)) bad(error);
   }

@@ -272,9 +272,11 @@ struct ArmRun {
   Rows p_ua_m, p_fa_m;      ///< N x 3 unit positions
   Rows q_nav_ua, q_nav_fa;  ///< N x 4 (0 rows for uwb and best)
 };
-/// method: imu_euler | imu_rk4 | uwb | imu_uwb | imu_uwb_corrected | best. still_s: the gyro bias
-/// and initial orientation window [s]; beta_rad_s < 0: default; best: settings by name.
+/// method: imu_euler | imu_rk4 | uwb | imu_uwb | imu_uwb_literal | imu_uwb_corrected | best.
+/// still_s: the still start [s] (gyro bias, initial orientation, mountings; 0: the recording's
+/// arm still_s, else detected); beta_rad_s < 0: default; best: settings by name;
+/// mount_calibration false: sensor = segment frame (the paper's assumption).
 ArmRun run_arm(const RecordingArrays& rec, const std::string& method, bool init_from_reference,
-               double still_s, double beta_rad_s, const Settings& best);
+               double still_s, double beta_rad_s, const Settings& best, bool mount_calibration);
 
 }  // namespace bracelet::python_api

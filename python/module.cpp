@@ -282,14 +282,16 @@ PYBIND11_MODULE(bracelet, m) {
   m.def(
       "run_arm",
       [](const py::dict& rec, const std::string& method, bool init_ref, double still_s,
-         std::optional<double> beta, const api::Settings& settings) {
+         std::optional<double> beta, const api::Settings& settings, bool mount_calibration) {
         const api::ArmRun r = api::run_arm(recording_arrays(rec), method, init_ref, still_s,
-                                           beta ? *beta : -1.0, settings);
+                                           beta ? *beta : -1.0, settings, mount_calibration);
         return py::dict("t_s"_a = py::array(py::cast(r.t_s)), "p_ua_m"_a = r.p_ua_m,
                         "p_fa_m"_a = r.p_fa_m, "q_nav_ua"_a = rows_or_none(r.q_nav_ua),
                         "q_nav_fa"_a = rows_or_none(r.q_nav_fa));
       },
-      "recording"_a, "method"_a, "init_from_reference"_a = false, "still_s"_a = 2.0,
-      "beta_rad_s"_a = py::none(), "settings"_a = api::Settings{},
-      "A whole recording through one arm method, as host-sim eval-arm / eval-fusion run it.");
+      "recording"_a, "method"_a, "init_from_reference"_a = false, "still_s"_a = 0.0,
+      "beta_rad_s"_a = py::none(), "settings"_a = api::Settings{}, "mount_calibration"_a = true,
+      "A whole recording through one arm method, as host-sim eval-arm / eval-fusion run it "
+      "(still_s 0: the recording's arm still_s, else detected; mount_calibration False: sensor = "
+      "segment frame).");
 }

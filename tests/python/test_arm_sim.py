@@ -43,8 +43,8 @@ def rmse_cm(run_out):
     return out
 
 
-runs = {m: bracelet.run_arm(rec, m) for m in
-        ['imu_euler', 'imu_rk4', 'uwb', 'imu_uwb', 'imu_uwb_corrected', 'best']}
+METHODS = ['imu_euler', 'imu_rk4', 'uwb', 'imu_uwb', 'imu_uwb_literal', 'imu_uwb_corrected', 'best']
+runs = {m: bracelet.run_arm(rec, m) for m in METHODS}
 
 # ---- host-sim's printed numbers against numpy's RMSE of run_arm
 js = os.path.join(work, 'eval-fusion.json')
@@ -57,7 +57,7 @@ for m in ['best', 'imu_rk4', 'uwb']:
                        r['axis'] == ax) for ax in 'xyz']
         c.close('%s %s RMSE [cm]: eval-fusion --json vs numpy on run_arm' % (m, unit), mine[unit],
                 theirs, ROUND4)
-for m in ['imu_euler', 'imu_uwb', 'imu_uwb_corrected']:
+for m in ['imu_euler', 'imu_uwb', 'imu_uwb_literal', 'imu_uwb_corrected']:
     out = run([host_sim, 'eval-arm', rec_dir, '--method', m])
     mine = rmse_cm(runs[m])
     for unit in ['upper_arm', 'forearm']:
@@ -65,9 +65,12 @@ for m in ['imu_euler', 'imu_uwb', 'imu_uwb_corrected']:
         c.close('%s %s RMSE [cm]: eval-arm vs numpy on run_arm' % (m, unit), mine[unit],
                 [float(v) for v in line.groups()], ROUND2)
 
-# ---- the classes, sample by sample, as host-sim's glue drives the kernels
+# ---- the classes, sample by sample, as host-sim's glue drives the kernels: a 2 s still start and
+# the sensor frames taken for the segment frames (the mountings from the still start are
+# calibration_pose.hpp's, not driven here)
 dt = ua[1, 0] - ua[0, 0]
 STILL = 2.0
+runs = {m: bracelet.run_arm(rec, m, still_s=STILL, mount_calibration=False) for m in METHODS}
 
 
 def start_mean(rows, cols, window):
@@ -161,7 +164,8 @@ for i in range(len(ua)):
 compare('uwb', P_ua, P_fa)
 
 # imu_uwb, imu_uwb_corrected: ImuUwbArm with the fixes of each tick
-for name, fixes in (('imu_uwb', 'paper'), ('imu_uwb_corrected', 'corrected')):
+for name, fixes in (('imu_uwb', 'paper'), ('imu_uwb_literal', 'literal'),
+                    ('imu_uwb_corrected', 'corrected')):
     f = bracelet.ImuUwbArm(arm, sample_period_s=dt, fixes=fixes, gyr_bias_ua_rad_s=b_ua,
                            gyr_bias_fa_rad_s=b_fa)
     f.reset(pose0['unit_ua'], q_ua, pose0['unit_fa'], q_fa)

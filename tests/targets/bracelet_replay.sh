@@ -35,6 +35,9 @@ expect_strict_prefix() {
 }
 # Runs bracelet with --replay-speed 1 in the background, sends SIGINT once output appeared.
 run_and_interrupt() {
+  # Gone first: the redirection below truncates only once the child runs, and a previous run's
+  # output must not look like this one's.
+  rm -f "$out" "$err"
   "$bracelet" "$@" --replay-speed 1 >"$out" 2>"$err" &
   local pid=$!
   for _ in $(seq 1 200); do  # up to 10 s for the first buffered block of output
@@ -108,18 +111,18 @@ case $case_name in
     echo "ok: 6301 ticks, every unit position equal to host-sim run-bundle's"
     ;;
   arm-max-ticks)
-    "$bracelet" --config "$conf/replay_arm_motion1.conf" --replay "$arm_trace" >"$work/arm-full" 2>/dev/null
+    "$bracelet" --config "$conf/replay_arm_motion1.conf" --replay "$arm_trace" >"$work/$case_name.full" 2>/dev/null
     "$bracelet" --config "$conf/replay_arm_motion1.conf" --replay "$arm_trace" --max-ticks 300 \
       >"$out" 2>"$err"
     expect_rc 0 $? "--max-ticks 300"
     [[ $(wc -l <"$out") -eq 301 ]] || fail "$(wc -l <"$out") lines, expected 300 + header"
-    expect_strict_prefix "$work/arm-full"
+    expect_strict_prefix "$work/$case_name.full"
     ;;
   arm-sigint)
-    "$bracelet" --config "$conf/replay_arm_motion1.conf" --replay "$arm_trace" >"$work/arm-full" 2>/dev/null
+    "$bracelet" --config "$conf/replay_arm_motion1.conf" --replay "$arm_trace" >"$work/$case_name.full" 2>/dev/null
     run_and_interrupt --config "$conf/replay_arm_motion1.conf" --replay "$arm_trace"
     awk -F, 'NF != 25 { bad = 1 } END { exit bad }' "$out" || fail "a line without 25 fields"
-    expect_strict_prefix "$work/arm-full"
+    expect_strict_prefix "$work/$case_name.full"
     ;;
   replay-errors)
     # The wrong bus: the replay diverges at the first call, named with the trace line.
