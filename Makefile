@@ -17,7 +17,7 @@ MAKEFLAGS  += --no-print-directory
 CMAKE_ARGS ?=
 SHARED     ?= ../shared/data
 
-.PHONY: all setup setup-targets configure build run test test-fast test-san bench cross format clean \
+.PHONY: all setup setup-targets configure build run test test-fast test-san bench cross cross-mcu format clean \
         targets footprint deb
 
 all: build
@@ -53,14 +53,17 @@ bench: build
 	@$(BUILD)/bin/bench-kernels --benchmark_min_time=0.2
 	@$(BUILD)/bin/bench-node --benchmark_min_time=0.5
 
-cross: setup-targets
+cross: setup-targets cross-mcu
 	@cmake -S . -B $(BUILD)-aarch64 -DCMAKE_TOOLCHAIN_FILE=toolchain/aarch64-linux-gnu.cmake \
 	  -DBRACELET_WERROR=ON >/dev/null
 	@cmake --build $(BUILD)-aarch64 -j$(JOBS)
+	@echo "cross: kernels built for aarch64-linux-gnu ($(BUILD)-aarch64) and Cortex-M4F ($(BUILD)-cm4f)"
+
+# The firmware libraries for Cortex-M4F only (CI: make targets builds every aarch64 library already).
+cross-mcu: setup-targets
 	@cmake -S . -B $(BUILD)-cm4f -DCMAKE_TOOLCHAIN_FILE=toolchain/arm-none-eabi-cortex-m4f.cmake \
 	  -DBRACELET_WERROR=ON >/dev/null
 	@cmake --build $(BUILD)-cm4f -j$(JOBS)
-	@echo "cross: kernels built for aarch64-linux-gnu ($(BUILD)-aarch64) and Cortex-M4F ($(BUILD)-cm4f)"
 
 targets: setup-targets
 	@bash toolchain/targets.sh all $(BUILD) $(JOBS)

@@ -1,4 +1,4 @@
-// Results of the arm node runs: per-axis RMSE rows (the summary.json schema of issue 5), the tables
+// Results of the arm node runs: per-axis RMSE rows (the summary.json schema), the tables
 // shaped like the paper's Tables 1 and 3, the reference trajectory CSV and the SVG plots.
 #pragma once
 

@@ -1,5 +1,5 @@
 // host-sim eval-fusion: method `best` (arm_fusion.hpp) against imu_rk4 and uwb at kernel level, on
-// recordings or on trials simulated in-process, with the perturbations of issue 8.
+// recordings or on trials simulated in-process, with NLOS and magnetic perturbations.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -172,7 +172,8 @@ bool best_beats(const std::vector<Row>& rows) {
 
 int cmd_eval_fusion(int argc, char** argv) {
   const char* usage =
-      "usage: host-sim eval-fusion [DIR ...] [--simulate] [--profile paper|paper-real|worn|worn-real|ideal]\n"
+      "usage: host-sim eval-fusion [DIR ...] [--simulate] [--profile "
+      "paper|paper-real|worn|worn-real|ideal]\n"
       "       [--motions 1,2,3] [--seeds 11,12,13] [--nlos P] [--nlos-max M] [--mag-disturbance "
       "UT]\n"
       "       [--smooth] [--init-from-reference] [--set NAME=VALUE ...] [--sim-set NAME=VALUE "

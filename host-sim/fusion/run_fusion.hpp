@@ -1,6 +1,7 @@
 // Kernel-level evaluation glue of the tightly coupled arm filter (method `best`,
 // firmware/kernels/include/bracelet/kernels/arm_fusion.hpp) and its RTS smoother on a sensor-level
-// recording, plus the two perturbations of issue 8 that the simulator has no option for.
+// recording, plus the two perturbations (NLOS ranges, a magnetic ramp) that the simulator has no
+// option for.
 #pragma once
 
 #include <cstdint>
@@ -91,7 +92,7 @@ bool run_fusion(const Recording& rec, const FusionRunOptions& opt, FusionRunResu
 bool apply_best_setting(const std::string& name_value, const char* option,
                         kernels::ArmFusionParams<double>& params, std::string& error);
 
-/// Magnetic disturbance near the forearm (issue 8): a nav-frame field of `uT` along +x (east, the
+/// Magnetic disturbance near the forearm: a nav-frame field of `uT` along +x (east, the
 /// worst direction for heading) ramped linearly from t_start_s over ramp_s and then held, added to
 /// the forearm magnetometer through the reference orientation (sensor = segment frame). Needs
 /// reference.csv. False with error otherwise.

@@ -1,4 +1,4 @@
-// ArmBench: the simulated world behind the two-unit node loop (issue 5): one hal::Spi, one
+// ArmBench: the simulated world behind the two-unit node loop: one hal::Spi, one
 // hal::Gpio and one hal::Clock in front of two virtual MPU-9250s (devices/mpu9250_model.hpp) and
 // two virtual radios (radio/radio_sim.hpp: a DW1000 tag chip and 4 simulated anchors each), fed
 // from a sensor-level recording (sim/recording.hpp).

@@ -16,7 +16,8 @@ namespace {}  // namespace
 
 int cmd_simulate(int argc, char** argv) {
   const char* usage =
-      "usage: host-sim simulate --motion 1|2|3 --profile paper|paper-real|worn|worn-real|ideal [--seed N] --out "
+      "usage: host-sim simulate --motion 1|2|3 --profile paper|paper-real|worn|worn-real|ideal "
+      "[--seed N] --out "
       "DIR\n"
       "Simulates one trial of the paper's experiment (host-sim/sim/METHODS.md) and writes a\n"
       "sensor-level recording folder (anchors.csv, arm.json, imu_*.csv, uwb_*.csv, "

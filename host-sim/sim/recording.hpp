@@ -1,13 +1,20 @@
-// Sensor-level recordings (issue 5, "Sensor-level recordings as input"): one folder with
-//   anchors.csv          id,x_m,y_m,z_m                 (ids 1..4, anchor frame = navigation frame,
-//   ENU) arm.json             shoulder_nominal_m [x,y,z], upper_arm_length_m, forearm_length_m,
-//                        units.{upper_arm,forearm}.{offset_m,tag_offset_m}   (other keys ignored)
-//   imu_upper_arm.csv    t_s,gx,gy,gz,ax,ay,az,mx,my,mz  (rad/s, m/s^2 specific force, uT; sensor
-//   frame) imu_forearm.csv      same uwb_upper_arm.csv    t_s,anchor,range_m              (time
-//   order) uwb_forearm.csv      same reference.csv        optional: t_s, ua_x..ua_z, ua_qw..ua_qz,
-//   fa_x..fa_z, fa_qw..fa_qz, [more ignored]
-// arm.json's optional keys: still_s (the still start's length), elbow_axis_ua and
-// pronation_axis_fa (the elbow's axes in the unit frames, priors).
+// Sensor-level recordings: one folder with these files.
+//
+// anchors.csv: id,x_m,y_m,z_m (ids 1..4; anchor frame = navigation frame, ENU).
+//
+// arm.json: shoulder_nominal_m [x,y,z], upper_arm_length_m, forearm_length_m,
+// units.{upper_arm,forearm}.{offset_m,tag_offset_m} (other keys ignored); optional still_s (the
+// still start's length [s]) and elbow_axis_ua / pronation_axis_fa (the elbow's axes in the unit
+// frames, priors).
+//
+// imu_upper_arm.csv, imu_forearm.csv: t_s,gx,gy,gz,ax,ay,az,mx,my,mz (rad/s, m/s^2 specific
+// force, uT; sensor frame).
+//
+// uwb_upper_arm.csv, uwb_forearm.csv: t_s,anchor,range_m (time order).
+//
+// reference.csv (optional): t_s, ua_x..ua_z, ua_qw..ua_qz, fa_x..fa_z, fa_qw..fa_qz (more columns
+// ignored).
+//
 // The reader checks every row and names file:line and column on the first problem.
 #pragma once
 

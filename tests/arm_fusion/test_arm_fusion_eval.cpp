@@ -1,6 +1,6 @@
 // `best` on a trial simulated by host-sim/sim (paper profile, a seed not used for tuning): below
 // imu_rk4 and uwb, forearm mean per axis <= 1.2 cm, and 2 % NLOS outliers (0.3-3 m) within 20 % of
-// the outlier-free run (issue 8).
+// the outlier-free run.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -128,7 +128,7 @@ TEST(BundledTraces, SummaryMatchesTheGoldenFile) {
 }
 
 // ArmNodeParams::orient_filter: imu_euler and imu_rk4 run OrientEskf per unit in Madgwick's place
-// (issue 7's node-loop setting); the other methods are not touched by it.
+// (the node loop's orientation-filter setting); the other methods are not touched by it.
 TEST(BundledTraces, TheImuMethodsRunOrientEskfInMadgwicksPlace) {
   const Bundle& b = bundle(1);
   auto run = [&](app::ArmMethod m, bracelet::kernels::OrientFilterKind f) {

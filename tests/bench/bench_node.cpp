@@ -1,4 +1,4 @@
-// The full node loop's cost per simulated second (issue 5): firmware/app ArmNode with two units
+// The full node loop's cost per simulated second: firmware/app ArmNode with two units
 // replaying the bundled trace of motion 1 (63 s, host-sim/data/motion1/node.trace.xz), per fusion
 // method. The time includes the trace replay HAL (matching every recorded SPI/GPIO/clock call,
 // about 43 per tick), so it is an upper bound of the loop's own work; the loop alone on the MCU

@@ -1,7 +1,8 @@
 // ArmBench (host-sim/node/arm_bench.hpp) driven by the real drivers: two Mpu9250 and two Dw1000 +
-// TwrTag, through a small hand-written loop shaped like the node loop of issue 5 (a 100 Hz tick on
-// the ua data-ready edge, then fa; a synchronous DS-TWR round for ua at tick % 10 == 0 and for fa
-// at tick % 10 == 5). Given a recording, the loop must read the recording's samples and ranges.
+// TwrTag, through a small hand-written loop shaped like the node loop (firmware/app ArmNode: a 100
+// Hz tick on the ua data-ready edge, then fa; a synchronous DS-TWR round for ua at tick % 10 == 0
+// and for fa at tick % 10 == 5). Given a recording, the loop must read the recording's samples and
+// ranges.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -70,7 +71,7 @@ LoopSetup setup_of(const ArmBench& b) {
   return s;
 }
 
-/// The node loop of issue 5, by hand. `after_init` starts the bench's feeds (nothing on replay).
+/// The node loop, by hand. `after_init` starts the bench's feeds (nothing on replay).
 LoopOut run_loop(hal::Spi& spi, hal::Gpio& gpio, hal::Clock& clock, const LoopSetup& setup,
                  const std::function<void()>& after_init, std::size_t max_ticks = 100000) {
   LoopOut out;

@@ -1,5 +1,5 @@
 // The paper's Madgwick on the real BROAD trials (read in place from ../shared/data/broad).
-// Reference figures (issue 2): a double-precision version written from the paper's equations gives
+// Reference figures: a double-precision version written from the paper's equations gives
 // 4.90 deg (Euler) and 4.95 deg (RK4) mean total RMSE at beta 0.08 over the 20 trials; a correct
 // implementation lands within 0.25 deg. float and fixed point stay within 0.2 deg of double per
 // trial.

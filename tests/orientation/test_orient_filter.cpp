@@ -154,6 +154,6 @@ TEST(OrientFilterSetting, FixedPointBuildsAndStaysNearDouble) {
                          static_cast<double>(qx(2)), static_cast<double>(qx(3)));
   const double w = std::abs(quat_mul<double>(d.q_nav_body(), quat_conj<double>(qxd))(0));
   const double angle_deg = 2.0 * std::acos(std::min(1.0, w)) * 180.0 / 3.141592653589793;
-  // Issue 7's bound for the fixed-point filter against double.
+  // The bound for the fixed-point filter against double.
   EXPECT_LT(angle_deg, 0.3);
 }

@@ -1,4 +1,4 @@
-// The node loop: the one scheduler of the bracelet (issue 5). One tick per MPU-9250 sample of the
+// The node loop: the one scheduler of the bracelet. One tick per MPU-9250 sample of the
 // upper-arm unit (100 Hz, driven by its data-ready interrupt):
 //
 //   1. each unit: wait for its data-ready edge, read the sample (ImuUnit: faults counted, the
@@ -38,7 +38,7 @@
 //                          the shoulder and the elbow, fed the EKF's tag positions
 //   imu_uwb_literal        the same as written (eq. 29 about the anchor-frame origin)
 //   imu_uwb_corrected      the same with every fix of imu_uwb.hpp
-//   best                   ArmFusion (issue 8): one tightly coupled filter over the arm, fed the
+//   best                   ArmFusion: one tightly coupled filter over the arm, fed the
 //                          raw DS-TWR ranges
 // The same loop runs on host-sim (ArmBench device models, or a replayed trace), Linux and the MCU:
 // only main() and the HAL differ. No heap, no exceptions, no I/O but the HAL.
