@@ -16,9 +16,8 @@ using namespace bracelet::hostsim;
 
 const Command kCommands[] = {
     {"orient", cmd_orient,
-     "orient [--filter madgwick-euler|madgwick-rk4] [--beta B] [--scalar double|float|fixed] "
-     "[--6d] "
-     "IN --out OUT.csv"},
+     "orient [--filter madgwick-euler|madgwick-rk4|best] [--beta B] "
+     "[--scalar double|float|fixed] [--6d] IN --out OUT.csv"},
     {"eval-broad", cmd_eval_broad,
      "eval-broad [DIR] [--json OUT.json] [--beta-grid B1,B2,...] [--scalars double,float,fixed]"},
     {"synth-orient", cmd_synth_orient,
@@ -33,10 +32,12 @@ const Command kCommands[] = {
     {"eval-uwb-rcv", cmd_eval_uwb_rcv, "eval-uwb-rcv [DATADIR] [--source direct|ds-twr]"},
     {"uwb-static", cmd_uwb_static,
      "uwb-static [--sigma M] [--trials N] [--seconds S] [--cube M] [--seed N] [--source ...]"},
-    {"simulate", cmd_simulate, "simulate --motion 1|2|3 --profile paper [--seed N] --out DIR"},
+    {"simulate", cmd_simulate,
+     "simulate --motion 1|2|3 --profile paper|paper-real|worn|worn-real|ideal [--seed N] "
+     "--out DIR"},
     {"eval-arm", cmd_eval_arm,
-     "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_corrected|uwb "
-     "[--init-from-reference]"},
+     "eval-arm DIR --method imu_euler|imu_rk4|imu_uwb|imu_uwb_literal|imu_uwb_corrected|uwb "
+     "[--init-from-reference] [--no-mount-calibration | --mount-truth]"},
     {"eval-fusion", cmd_eval_fusion,
      "eval-fusion [DIR ...] [--simulate] [--seeds N,..] [--nlos P] [--mag-disturbance UT] "
      "[--smooth]"},
