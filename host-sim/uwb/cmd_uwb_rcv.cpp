@@ -55,17 +55,17 @@ const char kEvalHelp[] =
     "           filter with every range corrected by its anchor's true error averaged over a\n"
     "           centred window of 1, 2, 4, 8 s (orac-Ns rows)\n";
 
-const char* status_name(kernels::UwbUpdateStatus s) {
+const char* status_name(kernels::UpdateStatus s) {
   switch (s) {
-    case kernels::UwbUpdateStatus::kApplied:
+    case kernels::UpdateStatus::kApplied:
       return "applied";
-    case kernels::UwbUpdateStatus::kRejectedGate:
+    case kernels::UpdateStatus::kRejectedGate:
       return "rejected";
-    case kernels::UwbUpdateStatus::kInvalidModel:
+    case kernels::UpdateStatus::kInvalidModel:
       return "invalid";
-    case kernels::UwbUpdateStatus::kNumericalFault:
+    case kernels::UpdateStatus::kNumericalFault:
       return "fault";
-    case kernels::UwbUpdateStatus::kNotInitialised:
+    case kernels::UpdateStatus::kNotInitialised:
       return "init";
   }
   return "?";
@@ -95,7 +95,7 @@ bool write_diag(const std::string& path, const UwbRunResult& res) {
   std::fprintf(f, "t_s,anchor,range_m,truth_err_m,innovation_m,S_m2,test_ratio,weight,status\n");
   for (const UwbRangeDiagRow& r : res.diag) {
     std::fprintf(f, "%.6f,%d,%.3f,%.4f,%.4f,%.6f,%.3f,%.3f,%s\n", r.t_s, r.anchor + 1, r.range_m,
-                 r.truth_error_m, r.diag.innovation_m, r.diag.innovation_var_m2, r.diag.test_ratio,
+                 r.truth_error_m, r.diag.innovation, r.diag.innovation_var, r.diag.test_ratio,
                  r.diag.weight, status_name(r.diag.status));
   }
   const bool ok = std::fclose(f) == 0;

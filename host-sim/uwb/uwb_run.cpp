@@ -10,15 +10,15 @@
 namespace bracelet::hostsim {
 namespace {
 
+using kernels::ScalarUpdateDiag;
+using kernels::UpdateStatus;
 using kernels::UwbAnchor;
-using kernels::UwbUpdateDiag;
-using kernels::UwbUpdateStatus;
 
-void count(const UwbUpdateDiag<double>& d, double truth_err, UwbRunStats& s) {
+void count(const ScalarUpdateDiag<double>& d, double truth_err, UwbRunStats& s) {
   const bool off = std::abs(truth_err) > 1.0;
   if (off) ++s.off_1m;
   switch (d.status) {
-    case UwbUpdateStatus::kApplied:
+    case UpdateStatus::kApplied:
       ++s.applied;
       if (d.weight < 1.0) ++s.downweighted;
       if (off) {
@@ -26,14 +26,14 @@ void count(const UwbUpdateDiag<double>& d, double truth_err, UwbRunStats& s) {
         if (d.weight >= 1.0) ++s.off_1m_full_weight;
       }
       break;
-    case UwbUpdateStatus::kRejectedGate:
+    case UpdateStatus::kRejectedGate:
       ++s.rejected;
       break;
-    case UwbUpdateStatus::kNotInitialised:
+    case UpdateStatus::kNotInitialised:
       ++s.not_initialised;
       break;
-    case UwbUpdateStatus::kInvalidModel:
-    case UwbUpdateStatus::kNumericalFault:
+    case UpdateStatus::kInvalidModel:
+    case UpdateStatus::kNumericalFault:
       ++s.invalid;
       break;
   }
@@ -168,10 +168,10 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
       const double dt = std::max(0.0, r.t_s - t_prev);
       t_prev = r.t_s;
       const double scale = kernels::uwb_sigma_scale_from_rx_power(r.rx_power_dbm, o.rx_power_sigma);
-      const UwbUpdateDiag<double> d = robust.step(dt, r.anchor, range, scale);
+      const ScalarUpdateDiag<double> d = robust.step(dt, r.anchor, range, scale);
       count(d, truth_err, st);
       res.diag.push_back({r.t_s, r.anchor, range, truth_err, d});
-      if (d.status == UwbUpdateStatus::kApplied) res.rows.push_back({r.t_s, robust.position()});
+      if (d.status == UpdateStatus::kApplied) res.rows.push_back({r.t_s, robust.position()});
       continue;
     }
     // The paper's filter: one round = a fresh range from every anchor, updated together.
@@ -195,14 +195,14 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
         ++st.initialisations;
       }
       for (int i = 0; i < n; ++i) {
-        UwbUpdateDiag<double> d;
-        d.status = UwbUpdateStatus::kNotInitialised;
+        ScalarUpdateDiag<double> d;
+        d.status = UpdateStatus::kNotInitialised;
         count(d, round_err[static_cast<size_t>(i)], st);
         have[i] = false;
       }
       continue;
     }
-    UwbUpdateDiag<double> d[kernels::kUwbMaxAnchors];
+    ScalarUpdateDiag<double> d[kernels::kUwbMaxAnchors];
     paper.update_round(round_range.data(), have, d);
     for (int i = 0; i < n; ++i) {
       const size_t ui = static_cast<size_t>(i);

@@ -63,7 +63,7 @@ struct UwbRangeDiagRow {
   int anchor = 0;
   double range_m = 0.0;
   double truth_error_m = 0.0;  ///< range - bias - |p_ref - a| (what the range was really off by)
-  kernels::UwbUpdateDiag<double> diag{};
+  kernels::ScalarUpdateDiag<double> diag{};
 };
 
 struct UwbRunStats {

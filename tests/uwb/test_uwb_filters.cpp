@@ -94,10 +94,10 @@ TEST_P(UwbRobustModels, TracksThroughOutliersWithHealthyCovariance) {
     prev = r.t_s;
     if (!f.initialised()) continue;
     expect_healthy(f.state().P, f.state().x);
-    EXPECT_TRUE(std::isfinite(d.innovation_m) && std::isfinite(d.innovation_var_m2));
+    EXPECT_TRUE(std::isfinite(d.innovation) && std::isfinite(d.innovation_var));
     if (r.outlier) {
       ++outliers;
-      if (d.status == bk::UwbUpdateStatus::kApplied) ++outliers_used;
+      if (d.status == bk::UpdateStatus::kApplied) ++outliers_used;
     }
     if (r.t_s > 5) {
       se_h += (f.position() - r.truth_m).head<2>().squaredNorm();
@@ -156,7 +156,7 @@ TEST(UwbRobustEkf, TagPassingThroughAnAnchorStaysFinite) {
   for (const SimRange& r : ranges) {
     const auto d = f.step(r.t_s - prev, r.anchor, r.range_m);
     prev = r.t_s;
-    if (d.status == bk::UwbUpdateStatus::kInvalidModel) ++invalid;
+    if (d.status == bk::UpdateStatus::kInvalidModel) ++invalid;
     if (f.initialised()) expect_healthy(f.state().P, f.state().x);
   }
   EXPECT_TRUE(f.initialised());
@@ -166,9 +166,9 @@ TEST(UwbRobustEkf, TagPassingThroughAnAnchorStaysFinite) {
 
 TEST(UwbRobustEkf, RejectsBadArguments) {
   auto f = make_robust<double>(bk::UwbMotionModel::kConstantVelocity);
-  EXPECT_EQ(f.step(0.1, 7, 1.0).status, bk::UwbUpdateStatus::kInvalidModel);
-  EXPECT_EQ(f.step(-0.1, 0, 1.0).status, bk::UwbUpdateStatus::kInvalidModel);
-  EXPECT_EQ(f.step(0.1, 0, NAN).status, bk::UwbUpdateStatus::kInvalidModel);
+  EXPECT_EQ(f.step(0.1, 7, 1.0).status, bk::UpdateStatus::kInvalidModel);
+  EXPECT_EQ(f.step(-0.1, 0, 1.0).status, bk::UpdateStatus::kInvalidModel);
+  EXPECT_EQ(f.step(0.1, 0, NAN).status, bk::UpdateStatus::kInvalidModel);
   bk::UwbAnchor<double> two[2];
   EXPECT_FALSE(f.set_anchors(two, 2));
 }
@@ -196,7 +196,7 @@ TEST(UwbPaperEkf, ConvergesOnAStaticTagAndIsNotGated) {
   const Vector3d before = f.state().p_nav_m;
   for (int i = 0; i < 4; ++i) r[i] = (tag - kAnchors[i]).norm();
   r[0] += 2.0;
-  bk::UwbUpdateDiag<double> d[bk::kUwbMaxAnchors];
+  bk::ScalarUpdateDiag<double> d[bk::kUwbMaxAnchors];
   f.update_round(r, have, d);
   EXPECT_FALSE(d[0].rejected);
   EXPECT_GT((f.state().p_nav_m - before).norm(), 0.2);

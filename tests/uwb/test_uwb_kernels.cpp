@@ -1,14 +1,13 @@
-// UWB kernels: range model Jacobian, shared Joseph update, gating, multilateration, bias.
+// UWB kernels: range model Jacobian, multilateration, bias. (The shared scalar update and its gate:
+// tests/kernels/test_kalman_update.cpp.)
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
-#include <Eigen/Eigenvalues>
 
 #include "bracelet/kernels/uwb_bias.hpp"
 #include "bracelet/kernels/uwb_multilateration.hpp"
 #include "bracelet/kernels/uwb_range_model.hpp"
-#include "bracelet/kernels/uwb_update.hpp"
 
 namespace bk = bracelet::kernels;
 using Eigen::Vector3d;
@@ -99,85 +98,6 @@ TEST(UwbRangeModel, TagAtAnchorIsInvalidNotNaN) {
   EXPECT_FALSE(
       bk::predict_range(ax.p_nav_m, ax, bracelet::fx::fixed_t(0.1), bracelet::fx::fixed_t(0.02))
           .valid);
-}
-
-TEST(UwbJosephUpdate, KeepsCovarianceSymmetricPositiveAndMatchesStandardForm) {
-  std::mt19937 rng(3);
-  std::normal_distribution<double> n(0, 1);
-  for (int trial = 0; trial < 100; ++trial) {
-    Eigen::Matrix<double, 6, 6> a;
-    for (int i = 0; i < 36; ++i) a(i) = n(rng);
-    Eigen::Matrix<double, 6, 6> P =
-        a * a.transpose() * 0.1 + Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
-    Eigen::Matrix<double, 6, 1> x;
-    Eigen::Matrix<double, 1, 6> h;
-    for (int i = 0; i < 6; ++i) {
-      x(i) = n(rng);
-      h(i) = n(rng);
-    }
-    const double r = 0.01, y = n(rng);
-    const auto P0 = P;
-    const auto x0 = x;
-    ASSERT_EQ((bk::joseph_update<double, 6>(x, P, h, y, r)), bk::UwbUpdateStatus::kApplied);
-    EXPECT_EQ((P - P.transpose()).norm(), 0.0);
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(P);
-    EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
-    // Standard form with the optimal gain: the same result in exact arithmetic.
-    const double s = (h * P0 * h.transpose())(0) + r;
-    const Eigen::Matrix<double, 6, 1> k = P0 * h.transpose() / s;
-    const Eigen::Matrix<double, 6, 6> Ps = P0 - k * h * P0;
-    EXPECT_LT((P - Ps).norm(), 1e-9 * (1 + P0.norm()));
-    EXPECT_LT((x - (x0 + k * y)).norm(), 1e-12 * (1 + x0.norm()));
-    // The posterior variance along h is below the prior one.
-    EXPECT_LT((h * P * h.transpose())(0), (h * P0 * h.transpose())(0));
-  }
-}
-
-TEST(UwbJosephUpdate, RollsBackOnBadInput) {
-  Eigen::Matrix<double, 3, 1> x(1, 2, 3);
-  Eigen::Matrix3d P = Eigen::Matrix3d::Identity();
-  const Eigen::RowVector3d h(1, 0, 0);
-  EXPECT_EQ((bk::joseph_update<double, 3>(x, P, h, NAN, 0.01)),
-            bk::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((bk::joseph_update<double, 3>(x, P, h, 0.5, 0.0)),
-            bk::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((bk::joseph_update<double, 3>(x, P, h, 0.5, -1.0)),
-            bk::UwbUpdateStatus::kNumericalFault);
-  Eigen::Matrix3d Pbad = Eigen::Matrix3d::Identity();
-  Pbad(0, 0) = NAN;
-  EXPECT_EQ((bk::joseph_update<double, 3>(x, Pbad, h, 0.5, 0.01)),
-            bk::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ(x, Eigen::Vector3d(1, 2, 3));
-  EXPECT_EQ(P, Eigen::Matrix3d::Identity());
-}
-
-TEST(UwbGate, RejectsTwoMetreOutlierAndDownWeightsModerateOnes) {
-  const double s = 0.1 * 0.1 + 0.05 * 0.05;  // R plus a converged position variance
-  bk::UwbUpdateDiag<double> d;
-  bk::gate_and_weight(2.0, s, 9.0, 2.0, 1.0, d);
-  EXPECT_TRUE(d.rejected);
-  EXPECT_EQ(d.status, bk::UwbUpdateStatus::kRejectedGate);
-  EXPECT_GT(d.test_ratio, 1.0);
-  // Inside the gate, beyond huber_k sigma: accepted with weight k / e < 1.
-  const double e = 2.5;
-  d = {};
-  bk::gate_and_weight(e * std::sqrt(s), s, 9.0, 2.0, 1.0, d);
-  EXPECT_FALSE(d.rejected);
-  EXPECT_NEAR(d.weight, 2.0 / e, 1e-12);
-  // Small innovation: full weight.
-  d = {};
-  bk::gate_and_weight(0.05, s, 9.0, 2.0, 1.0, d);
-  EXPECT_FALSE(d.rejected);
-  EXPECT_EQ(d.weight, 1.0);
-  // A huge S (lost filter) cannot let a 1.5 m innovation in: the absolute bound.
-  d = {};
-  bk::gate_and_weight(1.5, 100.0, 9.0, 2.0, 1.0, d);
-  EXPECT_TRUE(d.rejected);
-  // Fixed point: a 100 m outlier saturates nothing that matters, it is rejected.
-  using F = bracelet::fx::fixed_t;
-  bk::UwbUpdateDiag<F> df;
-  bk::gate_and_weight(F(100.0), F(s), F(9.0), F(2.0), F(1.0), df);
-  EXPECT_TRUE(df.rejected);
 }
 
 TEST(UwbMultilateration, RecoversKnownPositionInACube) {

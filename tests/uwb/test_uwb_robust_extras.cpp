@@ -204,8 +204,8 @@ TEST(UwbRobustEkf, PerRangeSigmaScaleDownWeightsNoisyRanges) {
     const auto d = told.step(t - prev, a, r, scale);
     flat.step(t - prev, a, r);
     prev = t;
-    if (d.status == bk::UwbUpdateStatus::kApplied) {
-      EXPECT_GT(d.innovation_var_m2, scale * scale * 0.04 * 0.04);
+    if (d.status == bk::UpdateStatus::kApplied) {
+      EXPECT_GT(d.innovation_var, scale * scale * 0.04 * 0.04);
     }
     if (t > 5) {
       se_told += (told.position() - p).squaredNorm();
@@ -216,8 +216,8 @@ TEST(UwbRobustEkf, PerRangeSigmaScaleDownWeightsNoisyRanges) {
   EXPECT_LT(std::sqrt(se_told / n), 0.8 * std::sqrt(se_flat / n));
   // A scale that is not a positive finite number is refused, nothing changed.
   const auto before = told.state().x;
-  EXPECT_EQ(told.step(0.04, 0, 3.0, 0.0).status, bk::UwbUpdateStatus::kInvalidModel);
-  EXPECT_EQ(told.step(0.04, 0, 3.0, NAN).status, bk::UwbUpdateStatus::kInvalidModel);
+  EXPECT_EQ(told.step(0.04, 0, 3.0, 0.0).status, bk::UpdateStatus::kInvalidModel);
+  EXPECT_EQ(told.step(0.04, 0, 3.0, NAN).status, bk::UpdateStatus::kInvalidModel);
   EXPECT_EQ(told.state().x, before);
 }
 

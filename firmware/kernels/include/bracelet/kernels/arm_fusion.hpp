@@ -55,7 +55,7 @@
 //     predict_range for the range and its direction), tag through the arm model and the tag lever
 //     arm, at the range's own time stamp: the segment orientations are rotated back by the gyro
 //     over the range's age (t_tick - t_range < one tick), so a 1 m/s tag is not 1 cm off.
-//     Chi-square gate, Huber down-weighting and an absolute bound (uwb_update.hpp's
+//     Chi-square gate, Huber down-weighting and an absolute bound (kalman_update.hpp's
 //     gate_and_weight): NLOS excesses (0.3-3 m) fail the gate and are counted, never applied.
 //   - Accelerometer tilt: u = normalise(C(q) f - a_lin), with a_lin the unit's linear acceleration
 //     predicted through the chain from the gyros (shoulder fixed: centripetal w x (w x r) plus
@@ -85,7 +85,7 @@
 //   and mirrored, the new diagonal checked (finite, non-negative) before anything is written, so
 //   a fault changes nothing. O(N nnz + N^2/2) with no N x N temporaries (the earlier evaluation
 //   of the Joseph products took 5 N^2 and two 41x41 temporaries: 13 KB of stack in float, which
-//   the Cortex-M4F image's 16 KB did not hold); agreement with uwb_update.hpp's joseph_update is
+//   the Cortex-M4F image's 16 KB did not hold); agreement with kalman_update.hpp's joseph_update is
 //   tested. The error is injected into the nominal state after every scalar update (so the next
 //   is linearised at the corrected state). The propagation keeps P exactly symmetric too (the
 //   attitude block symmetrised, the rest mirrored).
@@ -120,10 +120,10 @@
 #include "bracelet/kernels/arm_model.hpp"
 #include "bracelet/kernels/calibration_pose.hpp"
 #include "bracelet/kernels/joint_axes.hpp"
+#include "bracelet/kernels/kalman_update.hpp"
 #include "bracelet/kernels/quaternion.hpp"
 #include "bracelet/kernels/scalar.hpp"
 #include "bracelet/kernels/uwb_range_model.hpp"
-#include "bracelet/kernels/uwb_update.hpp"
 
 namespace bracelet::kernels {
 
@@ -838,37 +838,6 @@ inline FusionScalarModel<T> fusion_elbow_model(const ArmFusionNominal<T>& x, con
   return m;
 }
 
-// ---- The shared update -------------------------------------------------------------------------
-
-/// Scalar Joseph-form update P+ = (I - k h) P (I - k h)^T + k r k^T, evaluated as products in
-/// O(N^2): P1 = P - k (h P), P+ = P1 - (P1 h^T) k^T + r k k^T; symmetrised, checked (finite,
-/// non-negative diagonal), rolled back on a fault. dx receives k y. Same result as uwb_update.hpp's
-/// joseph_update (tested).
-template <typename T, int N>
-inline UwbUpdateStatus joseph_update_rank1(VecN<T, N>& dx, MatN<T, N>& P, const RowN<T, N>& h, T y,
-                                           T r) {
-  if (!is_finite(y) || !is_finite(r) || !(r > T(0)) || !all_finite(h)) {
-    return UwbUpdateStatus::kNumericalFault;
-  }
-  const VecN<T, N> ph = P * h.transpose();
-  const T s = h.dot(ph.transpose()) + r;
-  if (!(s > T(0)) || !is_finite(s)) return UwbUpdateStatus::kNumericalFault;
-  const VecN<T, N> k = ph / s;
-  const RowN<T, N> hp = ph.transpose();  // h P (P symmetric)
-  MatN<T, N> p1 = P - k * hp;
-  const VecN<T, N> p1h = p1 * h.transpose();
-  MatN<T, N> p_new = p1 - p1h * k.transpose() + (k * r) * k.transpose();
-  p_new = (p_new + p_new.transpose()) * T(0.5);
-  const VecN<T, N> dx_new = dx + k * y;
-  if (!all_finite(dx_new) || !all_finite(p_new)) return UwbUpdateStatus::kNumericalFault;
-  for (int i = 0; i < N; ++i) {
-    if (p_new(i, i) < T(0)) return UwbUpdateStatus::kNumericalFault;
-  }
-  dx = dx_new;
-  P = p_new;
-  return UwbUpdateStatus::kApplied;
-}
-
 // ---- The filter --------------------------------------------------------------------------------
 
 template <typename T>
@@ -1306,8 +1275,8 @@ class ArmFusion {
   /// One UWB range of `tag` to anchor `anchor_index` (0..3) taken age_s before this tick
   /// (0 <= age_s, less than a tick). diag (may be null) receives y, S, test ratio, weight, status.
   bool update_range(Segment tag, int anchor_index, T range_m, T age_s,
-                    UwbUpdateDiag<T>* diag = nullptr) {
-    UwbUpdateDiag<T> d;
+                    ScalarUpdateDiag<T>* diag = nullptr) {
+    ScalarUpdateDiag<T> d;
     bool ok = false;
     if (anchor_index >= 0 && anchor_index < Idx::kAnchors && is_finite(range_m)) {
       const T sigma =
@@ -1323,8 +1292,8 @@ class ArmFusion {
           ++state_.counters.ranges_applied;
           if (params_.adapt_range_noise) {
             // y^2 - h P h^T estimates R (the prior's h P h^T = S - R of the gate).
-            const T hph = d.innovation_var_m2 - m.variance;
-            const T sample = d.innovation_m * d.innovation_m - hph;
+            const T hph = d.innovation_var - m.variance;
+            const T sample = d.innovation * d.innovation - hph;
             T v = state_.range_var_m2 + (sample - state_.range_var_m2) / params_.range_noise_memory;
             const T lo = params_.range_sigma_min_m * params_.range_sigma_min_m;
             const T hi = params_.range_sigma_max_m * params_.range_sigma_max_m;
@@ -1334,12 +1303,12 @@ class ArmFusion {
           ++state_.counters.ranges_rejected;
         }
       } else {
-        d.status = UwbUpdateStatus::kInvalidModel;
+        d.status = UpdateStatus::kInvalidModel;
         d.rejected = true;
         ++state_.counters.ranges_invalid;
       }
     } else {
-      d.status = UwbUpdateStatus::kInvalidModel;
+      d.status = UpdateStatus::kInvalidModel;
       d.rejected = true;
       ++state_.counters.ranges_invalid;
     }
@@ -1430,13 +1399,13 @@ class ArmFusion {
     state_.mag_ref_sin_dip = -quat_rotate(q, mag_uT)(2) / n;
   }
 
-  /// Gate (uwb_update.hpp's gate_and_weight), update (rank1_update), inject. P h^T and
+  /// Gate (kalman_update.hpp's gate_and_weight), update (rank1_update), inject. P h^T and
   /// h P h^T are formed once, over h's non-zeros (3 to 25 of the 50; the girdle and mounting
   /// columns only when estimated).
   /// update_states < N: a consider update (consider_update), the states from there on not
   /// corrected.
   bool apply(const FusionScalarModel<T>& m, T y, T gate_chi2, T max_abs, T huber_k,
-             UwbUpdateDiag<T>* diag, int update_states = kArmFusionN) {
+             ScalarUpdateDiag<T>* diag, int update_states = kArmFusionN) {
     const FusionMat<T>& P = state_.P;
     FusionVec<T> ph = FusionVec<T>::Zero();
     // The girdle and mounting states are the last blocks: held, they are left out of the update
@@ -1463,10 +1432,10 @@ class ArmFusion {
     T hph = T(0);
     for (int n = 0; n < nnz; ++n) hph += m.H(nz[n]) * ph(nz[n]);
     const T s = hph + m.variance;
-    UwbUpdateDiag<T> d;
+    ScalarUpdateDiag<T> d;
     if (!all_finite(m.H) || !is_finite(m.variance) || !(m.variance > T(0))) {
       ++state_.counters.numerical_faults;
-      d.status = UwbUpdateStatus::kNumericalFault;
+      d.status = UpdateStatus::kNumericalFault;
       d.rejected = true;
       if (diag != nullptr) *diag = d;
       return false;
@@ -1482,7 +1451,7 @@ class ArmFusion {
                    ? consider_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y,
                                                      update_states, n_active)
                    : rank1_update<T, kArmFusionN>(dx, state_.P, ph, hph + r_eff, y, n_active);
-    if (d.status != UwbUpdateStatus::kApplied) {
+    if (d.status != UpdateStatus::kApplied) {
       ++state_.counters.numerical_faults;
       d.rejected = true;
       if (diag != nullptr) *diag = d;

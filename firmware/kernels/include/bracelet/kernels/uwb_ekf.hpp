@@ -20,15 +20,17 @@
 //     init_max_rms_m; re-initialisation after a gap longer than max_gap_s without an accepted range
 //     or after reinit_after_rejections consecutive rejections (the filter lost track);
 //   - per-anchor range bias (UwbAnchor::range_bias_m, calibration data; see uwb_bias.hpp);
-//   - chi-square gate plus Huber down-weighting and an absolute innovation bound (uwb_update.hpp);
+//   - chi-square gate plus Huber down-weighting and an absolute innovation bound
+//     (kalman_update.hpp);
 //   - degenerate geometry: the range model is invalid at an anchor (range skipped); with coplanar
 //     anchors a state leaving the plausible height band of UwbMultilatParams is mirrored through
 //     the anchor plane (the mirror fits the ranges as well), else projected onto the band; with
 //     near-collinear anchors a weak height prior holds the unobservable rotation about their line;
 //     one anchor rejected recheck_after_anchor_rejections times in a row triggers a
 //     multilateration check that replaces the state only if the latest ranges fit together;
-//   - every range update through rank1_update() (uwb_update.hpp: the Joseph form with the optimal
-//     gain, exactly symmetric, finiteness and sign checked; the height prior keeps joseph_update);
+//   - every range update through rank1_update() (kalman_update.hpp: the Joseph form with the
+//     optimal gain, exactly symmetric, finiteness and sign checked; the height prior keeps
+//     joseph_update);
 //   - diagnostics of every range returned (innovation, S, test ratio, weight, rejected, status).
 // Time never enters as an absolute value (UNIX seconds do not fit float): the caller passes the
 // time since the previous range, dt_s. Pure: no heap, no I/O, no exceptions.
@@ -96,12 +98,12 @@ class UwbPaperEkf {
 
   /// One round: predict (eq. 22) then update with the ranges of the anchors whose have[i] is true
   /// (eq. 23-25). diag (may be null) receives one entry per anchor. Returns how many were applied.
-  int update_round(const T* ranges_m, const bool* have, UwbUpdateDiag<T>* diag) {
+  int update_round(const T* ranges_m, const bool* have, ScalarUpdateDiag<T>* diag) {
     state_.P_m2 += Mat3<T>::Identity() * params_.process_var_m2;  // eq. 22: random walk
     const Vec3<T> x0 = state_.p_nav_m;
     int applied = 0;
     for (int i = 0; i < n_anchors_; ++i) {
-      UwbUpdateDiag<T> d;
+      ScalarUpdateDiag<T> d;
       if (have[i]) {
         UwbAnchor<T> a = anchors_[i];
         a.range_bias_m = T(0);  // the paper has no bias
@@ -110,16 +112,16 @@ class UwbPaperEkf {
         if (m.valid && is_finite(ranges_m[i])) {
           // Batch update linearised at x0 (eq. 25), run sequentially.
           const T y = ranges_m[i] - m.range_m - (m.H_range_p * (state_.p_nav_m - x0))(0);
-          d.innovation_m = y;
-          d.innovation_var_m2 =
+          d.innovation = y;
+          d.innovation_var =
               (m.H_range_p * state_.P_m2 * m.H_range_p.transpose())(0) + m.variance_m2;
           d.status =
               joseph_update<T, 3>(state_.p_nav_m, state_.P_m2, m.H_range_p, y, m.variance_m2);
-          d.rejected = d.status != UwbUpdateStatus::kApplied;
+          d.rejected = d.status != UpdateStatus::kApplied;
           if (!d.rejected) ++applied;
         } else {
           d.rejected = true;
-          d.status = UwbUpdateStatus::kInvalidModel;
+          d.status = UpdateStatus::kInvalidModel;
         }
       } else {
         d.rejected = true;
@@ -277,12 +279,12 @@ class UwbRobustEkf {
   /// Advances by dt_s (time since the previous range, >= 0) and processes range_m from anchor k.
   /// sigma_scale (> 0) multiplies range_sigma_m for this range (a per-range quality, e.g.
   /// uwb_sigma_scale_from_rx_power() in uwb_range_model.hpp); 1 = the nominal sigma.
-  UwbUpdateDiag<T> step(T dt_s, int k, T range_m, T sigma_scale = T(1)) {
-    UwbUpdateDiag<T> d;
+  ScalarUpdateDiag<T> step(T dt_s, int k, T range_m, T sigma_scale = T(1)) {
+    ScalarUpdateDiag<T> d;
     d.rejected = true;
     if (k < 0 || k >= n_anchors_ || !is_finite(dt_s) || dt_s < T(0) || !is_finite(range_m) ||
         !is_finite(sigma_scale) || !(sigma_scale > T(0))) {
-      d.status = UwbUpdateStatus::kInvalidModel;
+      d.status = UpdateStatus::kInvalidModel;
       return d;
     }
     for (int i = 0; i < n_anchors_; ++i) state_.range_age_s[i] += dt_s;
@@ -297,16 +299,16 @@ class UwbRobustEkf {
     }
     if (!state_.initialised) {
       try_initialise();
-      d.status = UwbUpdateStatus::kNotInitialised;
+      d.status = UpdateStatus::kNotInitialised;
       d.rejected = !state_.initialised;
-      if (state_.initialised) d.status = UwbUpdateStatus::kApplied;
+      if (state_.initialised) d.status = UpdateStatus::kApplied;
       return d;
     }
 
     const UwbRangePrediction<T> m = predict_range(
         position(), anchors_[k], params_.range_sigma_m * sigma_scale, params_.min_distance_m);
     if (!m.valid) {
-      d.status = UwbUpdateStatus::kInvalidModel;
+      d.status = UpdateStatus::kInvalidModel;
       return d;
     }
     RowN<T, kN> h = RowN<T, kN>::Zero();
@@ -335,7 +337,7 @@ class UwbRobustEkf {
     }
     state_.rejections_in_row[k] = 0;
     d.status = rank1_update<T, kN>(state_.x, state_.P, ph, hph + m.variance_m2 / d.weight, y);
-    d.rejected = d.status != UwbUpdateStatus::kApplied;
+    d.rejected = d.status != UpdateStatus::kApplied;
     if (!d.rejected) {
       state_.consecutive_rejections = 0;
       state_.since_accept_s = T(0);
