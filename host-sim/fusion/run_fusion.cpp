@@ -55,7 +55,7 @@ bool apply_best_setting(const std::string& name_value, const char* option,
 
 void AttitudeConsistencyAcc::add(int unit, const kernels::Quat<double>& q_true,
                                  const kernels::Quat<double>& q_est, const Eigen::Matrix3d* P_att) {
-  const V3 e = k::fusion_quat_log(k::quat_mul(q_true, k::quat_conj(q_est)));  // the filter's (-)
+  const V3 e = k::quat_log(k::quat_mul(q_true, k::quat_conj(q_est)));  // the filter's (-)
   for (int a = 0; a < 3; ++a) e2_[unit][a] += e(a) * e(a);
   ++n_[unit];
   if (P_att == nullptr) return;

@@ -41,8 +41,8 @@ Nom random_state(std::mt19937& rng) {
   x.k_ua = 0.01 * V3(n(rng), n(rng), n(rng));
   x.k_fa = 0.01 * V3(n(rng), n(rng), n(rng));
   x.girdle_m_per_rad = 0.05 * V3(n(rng), n(rng), n(rng));
-  x.mount_ua = k::fusion_quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
-  x.mount_fa = k::fusion_quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
+  x.mount_ua = k::quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
+  x.mount_fa = k::quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
   return x;
 }
 
@@ -154,10 +154,10 @@ TEST(ArmFusionModels, HumeralElevationAndItsDerivative) {
     V3 e = V3::Zero();
     e(i) = eps;
     Eigen::Matrix<double, 1, 3> unused;
-    const double hp = k::fusion_humeral_elevation<double>(
-        k::quat_mul<double>(k::fusion_quat_exp<double>(e), q), unused);
+    const double hp =
+        k::fusion_humeral_elevation<double>(k::quat_mul<double>(k::quat_exp<double>(e), q), unused);
     const double hm = k::fusion_humeral_elevation<double>(
-        k::quat_mul<double>(k::fusion_quat_exp<double>(V3(-e)), q), unused);
+        k::quat_mul<double>(k::quat_exp<double>(V3(-e)), q), unused);
     EXPECT_NEAR(d(i), (hp - hm) / (2 * eps), 1e-7) << i;
   }
   EXPECT_NEAR(d(2), 0.0, 1e-12);  // heading does not change the elevation
@@ -296,7 +296,7 @@ TEST(ArmFusionModels, WindowMeanModelsMatchFiniteDifferences) {
       C.setZero();
       for (const WindowSample& s : win) {
         const Eigen::Matrix3d Ck =
-            k::quat_to_rotmat<double>(k::quat_mul<double>(k::fusion_quat_exp<double>(dth), s.q));
+            k::quat_to_rotmat<double>(k::quat_mul<double>(k::quat_exp<double>(dth), s.q));
         const V3 wk = Ck * (mag ? V3(s.mag - bm - db) : V3(s.f - ba - db));
         w += wk;
         v += mag ? wk : V3(wk - s.a_lin);
@@ -518,17 +518,17 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
 }
 
 TEST(ArmFusionModels, QuatLogInvertsExpForEitherSign) {
-  // Against axis_angle (not fusion_quat_exp alone): 0.9 rad about (1, 2, -1) is that vector.
+  // Against axis_angle (not quat_exp alone): 0.9 rad about (1, 2, -1) is that vector.
   const V3 axis = V3(1, 2, -1).normalized();
   const Q4 q = axis_angle(V3(1, 2, -1), 0.9);
-  EXPECT_LT((k::fusion_quat_log<double>(q) - 0.9 * axis).norm(), 1e-12);
-  EXPECT_LT((k::fusion_quat_log<double>(Q4(-q)) - 0.9 * axis).norm(), 1e-12);
+  EXPECT_LT((k::quat_log<double>(q) - 0.9 * axis).norm(), 1e-12);
+  EXPECT_LT((k::quat_log<double>(Q4(-q)) - 0.9 * axis).norm(), 1e-12);
   // Past pi the shorter way: 2 pi - 3.5 rad about -axis.
   const Q4 far = axis_angle(V3(1, 2, -1), 3.5);
-  EXPECT_LT((k::fusion_quat_log<double>(far) + (2 * M_PI - 3.5) * axis).norm(), 1e-12);
+  EXPECT_LT((k::quat_log<double>(far) + (2 * M_PI - 3.5) * axis).norm(), 1e-12);
   const V3 phi(0.3, -0.2, 0.5);
-  EXPECT_LT((k::fusion_quat_log<double>(k::fusion_quat_exp<double>(phi)) - phi).norm(), 1e-8);
-  EXPECT_EQ(k::fusion_quat_log<double>(Q4(1, 0, 0, 0)), V3::Zero());
+  EXPECT_LT((k::quat_log<double>(k::quat_exp<double>(phi)) - phi).norm(), 1e-8);
+  EXPECT_EQ(k::quat_log<double>(Q4(1, 0, 0, 0)), V3::Zero());
 }
 
 TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {

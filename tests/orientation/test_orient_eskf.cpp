@@ -174,14 +174,14 @@ TEST(OrientEskfJacobian, PropagationScaleBlockMatchesFiniteDifferences) {
   }
 }
 
-TEST(OrientEskfHelpers, Atan2PolyAndDeltaQuaternion) {
+TEST(OrientEskfHelpers, Atan2SeriesAndDeltaQuaternion) {
   for (int i = -180; i <= 180; i += 7) {
     const double a = i * kDeg;
-    EXPECT_NEAR(atan2_poly<double>(std::sin(a) * 3.0, std::cos(a) * 3.0),
+    EXPECT_NEAR(atan2_series<double>(std::sin(a) * 3.0, std::cos(a) * 3.0),
                 std::atan2(std::sin(a), std::cos(a)), 1.2e-5)
         << i;
   }
-  EXPECT_EQ(atan2_poly<double>(0.0, 0.0), 0.0);
+  EXPECT_EQ(atan2_series<double>(0.0, 0.0), 0.0);
   const V w(3.0, -7.0, 20.0);
   const double dt = 0.0035;
   EXPECT_LT((quat_delta_from_rate<double>(w, dt) - exp_q(V(w * dt))).norm(), 1e-12);

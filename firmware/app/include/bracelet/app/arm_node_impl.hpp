@@ -4,6 +4,7 @@
 #pragma once
 
 #include "bracelet/app/arm_node.hpp"
+#include "bracelet/kernels/rotation.hpp"
 
 namespace bracelet::app {
 
@@ -83,13 +84,6 @@ void put(float (&out)[3], const k::Vec3<T>& v) {
 template <typename T>
 void put_q(float (&out)[4], const k::Quat<T>& q) {
   for (int i = 0; i < 4; ++i) out[i] = static_cast<float>(q(i));
-}
-
-template <typename T>
-k::Mat3<T> skew(const k::Vec3<T>& v) {
-  k::Mat3<T> m;
-  m << T(0), -v(2), v(1), v(2), T(0), -v(0), -v(1), v(0), T(0);
-  return m;
 }
 
 /// The diagonal of J P J^T over the first nj columns of J (3 x NJ), J's column c the state
@@ -505,9 +499,9 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
         Eigen::Matrix<T, 3, 12> j[2];
         j[0].setZero();
         j[1].setZero();
-        j[0].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_ua);
-        j[1].template block<3, 3>(0, 0) = girdle - arm_node_detail::skew(r_el);
-        j[1].template block<3, 3>(0, 3) = -arm_node_detail::skew(r_fa);
+        j[0].template block<3, 3>(0, 0) = girdle - kernels::skew(r_ua);
+        j[1].template block<3, 3>(0, 0) = girdle - kernels::skew(r_el);
+        j[1].template block<3, 3>(0, 3) = -kernels::skew(r_fa);
         for (int u = 0; u < 2; ++u) {
           j[u].template block<3, 3>(0, 6).setIdentity();
           j[u].template block<3, 3>(0, 9) = kernels::Mat3<T>::Identity() * e;
@@ -529,9 +523,9 @@ void ArmNode<T>::fill_record(std::uint64_t t_us, const std::uint16_t unit_flags[
             jm[u].setZero();
             jm[u].template leftCols<12>() = j[u];
           }
-          jm[0].template block<3, 3>(0, 12) = c_ua * arm_node_detail::skew(o_ua);
-          jm[1].template block<3, 3>(0, 12) = c_ua * arm_node_detail::skew(o_el);
-          jm[1].template block<3, 3>(0, 15) = c_fa * arm_node_detail::skew(o_fa);
+          jm[0].template block<3, 3>(0, 12) = c_ua * kernels::skew(o_ua);
+          jm[1].template block<3, 3>(0, 12) = c_ua * kernels::skew(o_el);
+          jm[1].template block<3, 3>(0, 15) = c_fa * kernels::skew(o_fa);
           for (int u = 0; u < 2; ++u) var[u] = arm_node_detail::chain_variance(P, jm[u], idx_m, 18);
         }
         has_cov = true;

@@ -122,6 +122,7 @@
 #include "bracelet/kernels/joint_axes.hpp"
 #include "bracelet/kernels/kalman_update.hpp"
 #include "bracelet/kernels/quaternion.hpp"
+#include "bracelet/kernels/rotation.hpp"
 #include "bracelet/kernels/scalar.hpp"
 #include "bracelet/kernels/uwb_range_model.hpp"
 
@@ -469,66 +470,15 @@ struct FusionScalarModel {
   bool valid = false;
 };
 
-// ---- Small rotation helpers --------------------------------------------------------------------
-
-template <typename T>
-inline Mat3<T> skew(const Vec3<T>& v) {
-  Mat3<T> m;
-  m << T(0), -v(2), v(1), v(2), T(0), -v(0), -v(1), v(0), T(0);
-  return m;
-}
-
-/// Exp of a rotation vector as a quaternion, by series (|phi| <= 1 rad: error < 1e-8), no
-/// transcendental functions (usable for every scalar).
-template <typename T>
-inline Quat<T> fusion_quat_exp(const Vec3<T>& phi_rad) {
-  const Vec3<T> h = phi_rad * T(0.5);
-  const T h2 = h.dot(h);
-  const T c = T(1) - h2 * (T(0.5) - h2 * (T(1.0 / 24.0) - h2 * T(1.0 / 720.0)));
-  const T s = T(1) - h2 * (T(1.0 / 6.0) - h2 * (T(1.0 / 120.0) - h2 * T(1.0 / 5040.0)));
-  return quat_normalized(Quat<T>(c, s * h(0), s * h(1), s * h(2)));
-}
-
-/// atan2(y, x): std::atan2 for double and float; for fixed point a polynomial, |error| < 1.1e-5
-/// rad (Abramowitz & Stegun 4.4.49 on the octant).
-template <typename T>
-inline T fusion_atan2(T y, T x) {
-  if constexpr (!fx::is_fixed_v<T>) {
-    using std::atan2;
-    return atan2(y, x);
-  }
-  const T ay = y < T(0) ? -y : y, ax = x < T(0) ? -x : x;
-  if (ay == T(0) && ax == T(0)) return T(0);
-  const bool swap = ay > ax;
-  const T t = swap ? ax / ay : ay / ax;
-  const T t2 = t * t;
-  T a = t * (T(0.9998660) +
-             t2 * (T(-0.3302995) + t2 * (T(0.1801410) + t2 * (T(-0.0851330) + t2 * T(0.0208351)))));
-  if (swap) a = T(1.5707963267948966) - a;
-  if (x < T(0)) a = T(3.141592653589793) - a;
-  return y < T(0) ? -a : a;
-}
-
-/// Log of a unit quaternion as a rotation vector [rad], the inverse of fusion_quat_exp: the shorter
-/// way round (q and -q give the same vector), by atan2 of |v| and w (exact for any angle below pi).
-template <typename T>
-inline Vec3<T> fusion_quat_log(const Quat<T>& q) {
-  const T sign = q(0) < T(0) ? T(-1) : T(1);
-  const Vec3<T> v(q(1) * sign, q(2) * sign, q(3) * sign);
-  const T n = norm(v);
-  if (!(n > T(0))) return Vec3<T>(Vec3<T>::Zero());
-  return Vec3<T>(v * (T(2) * fusion_atan2(n, T(q(0) * sign)) / n));
-}
-
 /// x (+) dx: the error state injected into the nominal state.
 template <typename T>
 inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const FusionVec<T>& dx) {
   using I = ArmFusionIdx;
   ArmFusionNominal<T> o = x;
-  o.q_nav_ua = quat_normalized(
-      quat_mul(fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kAttUa))), x.q_nav_ua));
-  o.q_nav_fa = quat_normalized(
-      quat_mul(fusion_quat_exp(Vec3<T>(dx.template segment<3>(I::kAttFa))), x.q_nav_fa));
+  o.q_nav_ua =
+      quat_normalized(quat_mul(quat_exp(Vec3<T>(dx.template segment<3>(I::kAttUa))), x.q_nav_ua));
+  o.q_nav_fa =
+      quat_normalized(quat_mul(quat_exp(Vec3<T>(dx.template segment<3>(I::kAttFa))), x.q_nav_fa));
   o.b_ua_rad_s += dx.template segment<3>(I::kBiasUa);
   o.b_fa_rad_s += dx.template segment<3>(I::kBiasFa);
   o.ba_ua_m_s2 += dx.template segment<3>(I::kAccBiasUa);
@@ -544,9 +494,9 @@ inline ArmFusionNominal<T> fusion_boxplus(const ArmFusionNominal<T>& x, const Fu
   const Vec3<T> dm_ua = dx.template segment<3>(I::kMountUa);
   const Vec3<T> dm_fa = dx.template segment<3>(I::kMountFa);
   if (dm_ua(0) != T(0) || dm_ua(1) != T(0) || dm_ua(2) != T(0))
-    o.mount_ua = quat_normalized(quat_mul(x.mount_ua, fusion_quat_exp(dm_ua)));
+    o.mount_ua = quat_normalized(quat_mul(x.mount_ua, quat_exp(dm_ua)));
   if (dm_fa(0) != T(0) || dm_fa(1) != T(0) || dm_fa(2) != T(0))
-    o.mount_fa = quat_normalized(quat_mul(x.mount_fa, fusion_quat_exp(dm_fa)));
+    o.mount_fa = quat_normalized(quat_mul(x.mount_fa, quat_exp(dm_fa)));
   return o;
 }
 
@@ -556,7 +506,7 @@ inline FusionVec<T> fusion_boxminus(const ArmFusionNominal<T>& a, const ArmFusio
   using I = ArmFusionIdx;
   FusionVec<T> dx;
   auto att = [](const Quat<T>& qa, const Quat<T>& qb) {
-    return fusion_quat_log(quat_mul(qa, quat_conj(qb)));
+    return quat_log(quat_mul(qa, quat_conj(qb)));
   };
   dx.template segment<3>(I::kAttUa) = att(a.q_nav_ua, b.q_nav_ua);
   dx.template segment<3>(I::kAttFa) = att(a.q_nav_fa, b.q_nav_fa);
@@ -601,7 +551,7 @@ inline T fusion_humeral_elevation(const Quat<T>& q_nav_ua, const Vec3<T>& axis_u
     de_dth = -(g * skew(h));
     if (de_dh != nullptr) *de_dh = g;
   }
-  return fusion_atan2(rho, c);
+  return atan2_std_or_poly(rho, c);
 }
 
 /// The same with the segment's axis the unit's -z (the mounting identity).
@@ -631,8 +581,8 @@ inline Vec3<T> fusion_shoulder_centre(const ArmFusionNominal<T>& x) {
 template <typename T>
 inline void fusion_sync_mounts(ArmFusionNominal<T>& x, const FusionMounting<T>& m) {
   if (!m.follows_acc_bias) return;
-  x.mount_ua = quat_normalized(quat_mul(m.cal_ua, fusion_quat_exp(m.phi(x, Segment::kUpperArm))));
-  x.mount_fa = quat_normalized(quat_mul(m.cal_fa, fusion_quat_exp(m.phi(x, Segment::kForearm))));
+  x.mount_ua = quat_normalized(quat_mul(m.cal_ua, quat_exp(m.phi(x, Segment::kUpperArm))));
+  x.mount_fa = quat_normalized(quat_mul(m.cal_fa, quat_exp(m.phi(x, Segment::kForearm))));
 }
 
 /// The segment-fixed lever vectors of the chain, in the unit frames: the upper-arm unit's offset
@@ -674,8 +624,8 @@ inline FusionScalarModel<T> fusion_range_model(
   using I = ArmFusionIdx;
   FusionScalarModel<T> m;
   const Vec3<T> w_ua = gyr_ua_rad_s - x.b_ua_rad_s, w_fa = gyr_fa_rad_s - x.b_fa_rad_s;
-  const Quat<T> dq_ua = fusion_quat_exp(Vec3<T>(w_ua * (-age_s)));
-  const Quat<T> dq_fa = fusion_quat_exp(Vec3<T>(w_fa * (-age_s)));
+  const Quat<T> dq_ua = quat_exp(Vec3<T>(w_ua * (-age_s)));
+  const Quat<T> dq_fa = quat_exp(Vec3<T>(w_fa * (-age_s)));
   const Mat3<T> R_ua = quat_to_rotmat(dq_ua), R_fa = quat_to_rotmat(dq_fa);
   const Mat3<T> C_ua = quat_to_rotmat(x.q_nav_ua), C_fa = quat_to_rotmat(x.q_nav_fa);
   // Lever vectors in the (back-rotated) unit frames; o_*: their segment-fixed parts.
@@ -715,7 +665,7 @@ inline FusionScalarModel<T> fusion_range_model(
   // from the calibration (FusionMounting::phi) and Jr = I - [phi]x / 2 the right Jacobian of Exp
   // (to first order in phi).
   auto add_follow = [&](const Eigen::Matrix<T, 1, 3>& hm, Segment s) {
-    const Mat3<T> jr = Mat3<T>::Identity() - skew(mounting->phi(x, s)) * T(0.5);
+    const Mat3<T> jr = right_jacobian_first_order(mounting->phi(x, s));
     const bool ua = s == Segment::kUpperArm;
     m.H.template segment<3>(I::acc_bias(s)) += hm * jr * (ua ? mounting->j_ua : mounting->j_fa);
     m.H.template segment<3>(I::mag_bias(s)) += hm * jr * (ua ? mounting->jm_ua : mounting->jm_fa);
@@ -801,7 +751,7 @@ inline FusionScalarModel<T> fusion_heading_model_nav(Segment seg, const Vec3<T>&
   FusionScalarModel<T> m;
   const T hn = norm(Vec3<T>(h(0), h(1), T(0)));
   if (!(hn > T(0)) || !all_finite(h)) return m;
-  m.predicted = fusion_atan2(h(0), h(1));
+  m.predicted = atan2_std_or_poly(h(0), h(1));
   m.H(ArmFusionIdx::att(seg) + 2) = T(-1);
   const Eigen::Matrix<T, 1, 3> dh(h(1) / hn / hn, -h(0) / hn / hn, T(0));
   m.H.template segment<3>(ArmFusionIdx::mag_bias(seg)) = -(dh * C);
@@ -977,10 +927,8 @@ class ArmFusion {
     const Mat3<T> G_fa = quat_to_rotmat(state_.x.q_nav_fa) * (-dt);
     const Mat3<T> K_ua = G_ua * wb_ua.asDiagonal();
     const Mat3<T> K_fa = G_fa * wb_fa.asDiagonal();
-    state_.x.q_nav_ua =
-        quat_normalized(quat_mul(state_.x.q_nav_ua, fusion_quat_exp(Vec3<T>(w_ua * dt))));
-    state_.x.q_nav_fa =
-        quat_normalized(quat_mul(state_.x.q_nav_fa, fusion_quat_exp(Vec3<T>(w_fa * dt))));
+    state_.x.q_nav_ua = quat_normalized(quat_mul(state_.x.q_nav_ua, quat_exp(Vec3<T>(w_ua * dt))));
+    state_.x.q_nav_fa = quat_normalized(quat_mul(state_.x.q_nav_fa, quat_exp(Vec3<T>(w_fa * dt))));
     // Nav-frame rates and angular accelerations for the kinematic acceleration model.
     const Vec3<T> gb_ua = gyr_ua_rad_s - state_.x.b_ua_rad_s;
     const Vec3<T> gb_fa = gyr_fa_rad_s - state_.x.b_fa_rad_s;

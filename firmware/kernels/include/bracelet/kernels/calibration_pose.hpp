@@ -14,6 +14,7 @@
 #include <cstdint>
 
 #include "bracelet/kernels/quaternion.hpp"
+#include "bracelet/kernels/rotation.hpp"
 #include "bracelet/kernels/scalar.hpp"
 
 namespace bracelet::kernels {
@@ -174,8 +175,7 @@ inline void mount_bias_jacobians(const Vec3<T>& acc_mean_m_s2, const Vec3<T>& ma
   Vec3<T> u;
   if (!normalize_into(acc_mean_m_s2, u)) return;
   const T inv_g = T(1) / norm(acc_mean_m_s2);
-  Mat3<T> ux;
-  ux << T(0), -u(2), u(1), u(2), T(0), -u(0), -u(1), u(0), T(0);
+  const Mat3<T> ux = skew(u);
   j_acc = ux * inv_g;
   if (!mag_valid) return;
   const Vec3<T> mxu = mag_mean_uT.cross(u);

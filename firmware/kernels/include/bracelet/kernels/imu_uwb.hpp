@@ -49,6 +49,7 @@
 #include "bracelet/kernels/arm_model.hpp"
 #include "bracelet/kernels/madgwick.hpp"
 #include "bracelet/kernels/quaternion.hpp"
+#include "bracelet/kernels/rotation.hpp"
 #include "bracelet/kernels/scalar.hpp"
 
 namespace bracelet::kernels {
@@ -80,8 +81,7 @@ inline Mat34<T> rot_h_jacobian(const Quat<T>& q, const Vec3<T>& v) {
   const T w = q(0);
   const Vec3<T> u(q(1), q(2), q(3));
   const T two(2);
-  Mat3<T> vx;  // [v]x
-  vx << T(0), -v(2), v(1), v(2), T(0), -v(0), -v(1), v(0), T(0);
+  const Mat3<T> vx = skew(v);  // [v]x
   Mat34<T> j;
   j.col(0) = (v * w + u.cross(v)) * two;
   j.template rightCols<3>() =

@@ -36,6 +36,7 @@
 
 #include <Eigen/Core>
 
+#include "bracelet/kernels/rotation.hpp"
 #include "bracelet/kernels/scalar.hpp"
 
 namespace bracelet::kernels {
@@ -202,9 +203,7 @@ class ElbowAxes {
   T add(const Mat3<T>& m_rel, const Vec3<T>& w_rel_ua_rad_s, T w_fa_sq) {
     if (!all_finite(m_rel) || !all_finite(w_rel_ua_rad_s) || !is_finite(w_fa_sq)) return T(0);
     Vec9<T> m, g;
-    Mat3<T> wx;
-    wx << T(0), -w_rel_ua_rad_s(2), w_rel_ua_rad_s(1), w_rel_ua_rad_s(2), T(0), -w_rel_ua_rad_s(0),
-        -w_rel_ua_rad_s(1), w_rel_ua_rad_s(0), T(0);
+    const Mat3<T> wx = skew(w_rel_ua_rad_s);
     const Mat3<T> gm = wx * m_rel;
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 3; ++c) {

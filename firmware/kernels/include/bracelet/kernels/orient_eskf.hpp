@@ -108,6 +108,7 @@
 #include <Eigen/Core>
 
 #include "bracelet/kernels/quaternion.hpp"
+#include "bracelet/kernels/rotation.hpp"
 #include "bracelet/kernels/scalar.hpp"
 
 namespace bracelet::kernels {
@@ -275,40 +276,6 @@ struct OrientEskfCoefficients {
 
 // ---- Helpers ---------------------------------------------------------------------------------
 
-/// atan2(y, x) for any scalar, |error| < 3e-7 rad, exact slope 1 at 0 (heading innovations are
-/// small: their gain must not be scaled). Octant reduction to t in [0, 1], half-angle reduction
-/// u = t / (1 + sqrt(1 + t^2)) <= tan(pi/8), then the odd series of atan to u^13. atan2(0, 0) = 0.
-template <typename T>
-inline T atan2_poly(T y, T x) {
-  const T ay = y < T(0) ? -y : y, ax = x < T(0) ? -x : x;
-  if (ay == T(0) && ax == T(0)) return T(0);
-  const bool swap = ay > ax;
-  const T t = swap ? ax / ay : ay / ax;  // in [0, 1]
-  const T u = t / (T(1) + sqrt_of(T(1) + t * t));
-  const T u2 = u * u;
-  const T series =
-      T(1) - u2 * (T(1.0 / 3.0) -
-                   u2 * (T(1.0 / 5.0) -
-                         u2 * (T(1.0 / 7.0) -
-                               u2 * (T(1.0 / 9.0) - u2 * (T(1.0 / 11.0) - u2 * T(1.0 / 13.0))))));
-  T a = T(2) * u * series;
-  const T half_pi = T(1.5707963267948966), pi = T(3.141592653589793);
-  if (swap) a = half_pi - a;
-  if (x < T(0)) a = pi - a;
-  return y < T(0) ? -a : a;
-}
-
-/// Exact rotation quaternion of a body rate over dt as a series (|w dt| <= 0.5 rad: error < 1e-8):
-/// [cos(h), sin(h) w/|w|], h = |w| dt / 2, no transcendental functions (fixed point).
-template <typename T>
-inline Quat<T> quat_delta_from_rate(const Vec3<T>& w_rad_s, T dt_s) {
-  const Vec3<T> h = w_rad_s * (dt_s * T(0.5));  // half rotation vector [rad]
-  const T h2 = h(0) * h(0) + h(1) * h(1) + h(2) * h(2);
-  const T c = T(1) - h2 * (T(0.5) - h2 * (T(1.0 / 24.0) - h2 * T(1.0 / 720.0)));
-  const T s = T(1) - h2 * (T(1.0 / 6.0) - h2 * (T(1.0 / 120.0) - h2 * T(1.0 / 5040.0)));
-  return Quat<T>(c, s * h(0), s * h(1), s * h(2));
-}
-
 /// Tilt measurement model: for a nav-frame unit up vector u = C(q_est) a/|a| the nav attitude error
 /// is measured as z = [u_y, -u_x] (d_theta_x, d_theta_y); exact to first order, H = [I2 0].
 template <typename T>
@@ -329,7 +296,7 @@ inline Eigen::Matrix<T, 2, 3> tilt_measurement_jacobian() {
 /// atan2(m_nav_x, m_nav_y) (reference field in the y-z plane, paper eq. 15); H = e_z.
 template <typename T>
 inline T heading_measurement(const Vec3<T>& m_nav) {
-  return atan2_poly(m_nav(0), m_nav(1));
+  return atan2_series(m_nav(0), m_nav(1));
 }
 
 /// Full d z_heading / d [d_theta] at the estimate for a predicted nav field m_nav in the y-z
