@@ -1,7 +1,8 @@
 // Measurement models of the tightly coupled arm filter (arm_fusion.hpp): every Jacobian against
 // central finite differences through the filter's own error injection (fusion_boxplus), at the
-// identity, near the singular point (1e-8 rad) and at random points; the shared rank-1 Joseph
-// update against uwb_update.hpp's joseph_update; boxplus/boxminus as inverses.
+// identity, near the singular point (1e-8 rad) and at random points; boxplus/boxminus as inverses.
+// (The filter's scalar updates against the dense Joseph form:
+// tests/kernels/test_kalman_update.cpp.)
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -40,8 +41,8 @@ Nom random_state(std::mt19937& rng) {
   x.k_ua = 0.01 * V3(n(rng), n(rng), n(rng));
   x.k_fa = 0.01 * V3(n(rng), n(rng), n(rng));
   x.girdle_m_per_rad = 0.05 * V3(n(rng), n(rng), n(rng));
-  x.mount_ua = k::fusion_quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
-  x.mount_fa = k::fusion_quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
+  x.mount_ua = k::quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
+  x.mount_fa = k::quat_exp<double>(V3(0.05 * V3(n(rng), n(rng), n(rng))));
   return x;
 }
 
@@ -153,10 +154,10 @@ TEST(ArmFusionModels, HumeralElevationAndItsDerivative) {
     V3 e = V3::Zero();
     e(i) = eps;
     Eigen::Matrix<double, 1, 3> unused;
-    const double hp = k::fusion_humeral_elevation<double>(
-        k::quat_mul<double>(k::fusion_quat_exp<double>(e), q), unused);
+    const double hp =
+        k::fusion_humeral_elevation<double>(k::quat_mul<double>(k::quat_exp<double>(e), q), unused);
     const double hm = k::fusion_humeral_elevation<double>(
-        k::quat_mul<double>(k::fusion_quat_exp<double>(V3(-e)), q), unused);
+        k::quat_mul<double>(k::quat_exp<double>(V3(-e)), q), unused);
     EXPECT_NEAR(d(i), (hp - hm) / (2 * eps), 1e-7) << i;
   }
   EXPECT_NEAR(d(2), 0.0, 1e-12);  // heading does not change the elevation
@@ -295,7 +296,7 @@ TEST(ArmFusionModels, WindowMeanModelsMatchFiniteDifferences) {
       C.setZero();
       for (const WindowSample& s : win) {
         const Eigen::Matrix3d Ck =
-            k::quat_to_rotmat<double>(k::quat_mul<double>(k::fusion_quat_exp<double>(dth), s.q));
+            k::quat_to_rotmat<double>(k::quat_mul<double>(k::quat_exp<double>(dth), s.q));
         const V3 wk = Ck * (mag ? V3(s.mag - bm - db) : V3(s.f - ba - db));
         w += wk;
         v += mag ? wk : V3(wk - s.a_lin);
@@ -517,17 +518,17 @@ TEST(ArmFusionModels, BlockwiseCovariancePropagationIsFPFtPlusQ) {
 }
 
 TEST(ArmFusionModels, QuatLogInvertsExpForEitherSign) {
-  // Against axis_angle (not fusion_quat_exp alone): 0.9 rad about (1, 2, -1) is that vector.
+  // Against axis_angle (not quat_exp alone): 0.9 rad about (1, 2, -1) is that vector.
   const V3 axis = V3(1, 2, -1).normalized();
   const Q4 q = axis_angle(V3(1, 2, -1), 0.9);
-  EXPECT_LT((k::fusion_quat_log<double>(q) - 0.9 * axis).norm(), 1e-12);
-  EXPECT_LT((k::fusion_quat_log<double>(Q4(-q)) - 0.9 * axis).norm(), 1e-12);
+  EXPECT_LT((k::quat_log<double>(q) - 0.9 * axis).norm(), 1e-12);
+  EXPECT_LT((k::quat_log<double>(Q4(-q)) - 0.9 * axis).norm(), 1e-12);
   // Past pi the shorter way: 2 pi - 3.5 rad about -axis.
   const Q4 far = axis_angle(V3(1, 2, -1), 3.5);
-  EXPECT_LT((k::fusion_quat_log<double>(far) + (2 * M_PI - 3.5) * axis).norm(), 1e-12);
+  EXPECT_LT((k::quat_log<double>(far) + (2 * M_PI - 3.5) * axis).norm(), 1e-12);
   const V3 phi(0.3, -0.2, 0.5);
-  EXPECT_LT((k::fusion_quat_log<double>(k::fusion_quat_exp<double>(phi)) - phi).norm(), 1e-8);
-  EXPECT_EQ(k::fusion_quat_log<double>(Q4(1, 0, 0, 0)), V3::Zero());
+  EXPECT_LT((k::quat_log<double>(k::quat_exp<double>(phi)) - phi).norm(), 1e-8);
+  EXPECT_EQ(k::quat_log<double>(Q4(1, 0, 0, 0)), V3::Zero());
 }
 
 TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {
@@ -540,156 +541,6 @@ TEST(ArmFusionModels, BoxplusAndBoxminusAreInverses) {
     const k::FusionVec<double> back = k::fusion_boxminus(k::fusion_boxplus(x, d), x);
     EXPECT_LT((back - d).norm(), 1e-6);  // the series Exp: < 1e-8 per component at 0.3 rad
   }
-}
-
-/// A random scalar update: a well-conditioned covariance, a measurement row with up to 6 non-zeros,
-/// an innovation and a variance.
-struct UpdateCase {
-  k::FusionMat<double> P;
-  k::FusionRow<double> h;
-  double y = 0, r = 0;
-};
-
-UpdateCase random_update_case(std::mt19937& rng) {
-  std::normal_distribution<double> n(0, 1);
-  constexpr int N = k::kArmFusionN;
-  k::FusionMat<double> A;
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j) A(i, j) = n(rng);
-  UpdateCase c;
-  c.P = A * A.transpose() * 0.01 + k::FusionMat<double>::Identity() * 1e-4;
-  c.h = k::FusionRow<double>::Zero();
-  for (int i = 0; i < 6; ++i) c.h(static_cast<int>(rng() % N)) = n(rng);
-  c.y = n(rng);
-  c.r = 0.01 + 0.01 * std::abs(n(rng));
-  return c;
-}
-
-TEST(ArmFusionModels, BothRankOneUpdatesEqualTheSharedJosephUpdate) {
-  // joseph_update_rank1 (the Joseph products in O(N^2)) and rank1_update (the filter's:
-  // sparse P h', upper triangle mirrored) against uwb_update.hpp's joseph_update.
-  std::mt19937 rng(11);
-  constexpr int N = k::kArmFusionN;
-  using Vec = Eigen::Matrix<double, N, 1>;
-  for (int t = 0; t < 20; ++t) {
-    const UpdateCase c = random_update_case(rng);
-    Vec x_ref = Vec::Zero(), x_j = x_ref, x_s = x_ref;
-    k::FusionMat<double> P_ref = c.P, P_j = c.P, P_s = c.P;
-    ASSERT_EQ((k::joseph_update<double, N>(x_ref, P_ref, c.h, c.y, c.r)),
-              k::UwbUpdateStatus::kApplied);
-    ASSERT_EQ((k::joseph_update_rank1<double, N>(x_j, P_j, c.h, c.y, c.r)),
-              k::UwbUpdateStatus::kApplied);
-    const Vec ph = c.P * c.h.transpose();
-    ASSERT_EQ((k::rank1_update<double, N>(x_s, P_s, ph, c.h.dot(ph.transpose()) + c.r, c.y)),
-              k::UwbUpdateStatus::kApplied);
-    for (const auto* pair : {&x_j, &x_s}) EXPECT_LT((*pair - x_ref).norm(), 1e-12);
-    EXPECT_LT((P_j - P_ref).norm(), 1e-12 * c.P.norm());
-    EXPECT_LT((P_s - P_ref).norm(), 1e-12 * c.P.norm());
-    EXPECT_LT((P_j - P_j.transpose()).norm(), 1e-15);
-    EXPECT_EQ((P_s - P_s.transpose()).norm(), 0.0);  // mirrored: exactly symmetric
-  }
-}
-
-// The consider (Schmidt) update: the Joseph form with the gain zeroed beyond the leading m
-// states, (I - k h) P (I - k h)^T + k r k^T evaluated densely, against consider_update's O(m N)
-// evaluation; the considered states' dx and their block of P unchanged.
-TEST(ArmFusionModels, ConsiderUpdateIsTheJosephFormOfTheMaskedGain) {
-  std::mt19937 rng(23);
-  constexpr int N = k::kArmFusionN;
-  using Vec = Eigen::Matrix<double, N, 1>;
-  for (const int m : {6, 12, 30}) {
-    for (int t = 0; t < 5; ++t) {
-      UpdateCase c = random_update_case(rng);
-      c.P = (c.P + c.P.transpose()).eval() * 0.5;  // exactly symmetric, as the filter keeps P
-      const Vec ph = c.P * c.h.transpose();
-      const double s = c.h.dot(ph.transpose()) + c.r;
-      Vec kg = ph / s;
-      kg.tail(N - m).setZero();
-      const k::FusionMat<double> a = k::FusionMat<double>::Identity() - kg * c.h;
-      const k::FusionMat<double> P_ref = a * c.P * a.transpose() + kg * c.r * kg.transpose();
-      const Vec x_ref = kg * c.y;
-      Vec x = Vec::Zero();
-      k::FusionMat<double> P = c.P;
-      ASSERT_EQ((k::consider_update<double, N>(x, P, ph, s, c.y, m)), k::UwbUpdateStatus::kApplied);
-      EXPECT_LT((x - x_ref).norm(), 1e-12);
-      EXPECT_LT((P - P_ref).norm(), 1e-12 * c.P.norm());
-      EXPECT_EQ((P - P.transpose()).norm(), 0.0);
-      EXPECT_EQ(x.tail(N - m).norm(), 0.0);
-      EXPECT_EQ((P.bottomRightCorner(N - m, N - m) - c.P.bottomRightCorner(N - m, N - m)).norm(),
-                0.0);
-    }
-  }
-}
-
-TEST(ArmFusionModels, TheSparseUpdateOnTheLeadingBlockEqualsTheFullOne) {
-  // Held trailing states (zero rows and columns, as the filter's girdle and mounting blocks when
-  // held):
-  // n_active leaves them out and gives the full update's result; a non-zero ph there is a fault.
-  std::mt19937 rng(17);
-  constexpr int N = k::kArmFusionN;
-  constexpr int kHeld = N - I::kGirdle;
-  using Vec = Eigen::Matrix<double, N, 1>;
-  for (int t = 0; t < 10; ++t) {
-    UpdateCase c = random_update_case(rng);
-    c.P.bottomRows<kHeld>().setZero();
-    c.P.rightCols<kHeld>().setZero();
-    c.h(0) = 0.5;  // at least one active column
-    const Vec ph = c.P * c.h.transpose();
-    ASSERT_EQ(ph.tail<kHeld>().norm(), 0.0);
-    Vec x_full = Vec::Zero(), x_lead = Vec::Zero();
-    k::FusionMat<double> P_full = c.P, P_lead = c.P;
-    const double s = c.h.dot(ph.transpose()) + c.r;
-    ASSERT_EQ((k::rank1_update<double, N>(x_full, P_full, ph, s, c.y)),
-              k::UwbUpdateStatus::kApplied);
-    ASSERT_EQ((k::rank1_update<double, N>(x_lead, P_lead, ph, s, c.y, I::kGirdle)),
-              k::UwbUpdateStatus::kApplied);
-    EXPECT_EQ(x_lead, x_full);
-    EXPECT_EQ(P_lead, P_full);
-    Vec ph_bad = ph;
-    ph_bad(N - 1) = 1e-3;
-    const k::FusionMat<double> P0 = P_lead;
-    EXPECT_EQ((k::rank1_update<double, N>(x_lead, P_lead, ph_bad, s, c.y, I::kGirdle)),
-              k::UwbUpdateStatus::kNumericalFault);
-    EXPECT_EQ(P_lead, P0);
-  }
-}
-
-TEST(ArmFusionModels, TheSparseUpdateRejectsBadInputAndLeavesStateUntouched) {
-  constexpr int N = k::kArmFusionN;
-  Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
-  Eigen::Matrix<double, N, N> P = Eigen::Matrix<double, N, N>::Identity();
-  Eigen::Matrix<double, N, 1> ph = Eigen::Matrix<double, N, 1>::Zero();
-  ph(0) = 1;
-  const auto P0 = P;
-  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 2.0, std::nan(""))),
-            k::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 0.0, 1.0)), k::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, -1.0, 1.0)), k::UwbUpdateStatus::kNumericalFault);
-  // s smaller than h P h^T (a negative r): the new P(0,0) = 1 - 1/0.5 < 0, rejected before writing.
-  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 0.5, 1.0)), k::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ(P, P0);
-  EXPECT_EQ(x.norm(), 0.0);
-  EXPECT_EQ((k::rank1_update<double, N>(x, P, ph, 2.0, 1.0)), k::UwbUpdateStatus::kApplied);
-  EXPECT_DOUBLE_EQ(P(0, 0), 0.5);
-  EXPECT_DOUBLE_EQ(x(0), 0.5);
-}
-
-TEST(ArmFusionModels, RankOneJosephRejectsBadInputAndLeavesStateUntouched) {
-  constexpr int N = k::kArmFusionN;
-  Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
-  Eigen::Matrix<double, N, N> P = Eigen::Matrix<double, N, N>::Identity();
-  Eigen::Matrix<double, 1, N> h = Eigen::Matrix<double, 1, N>::Zero();
-  h(0) = 1;
-  const auto P0 = P;
-  EXPECT_EQ((k::joseph_update_rank1<double, N>(x, P, h, std::nan(""), 1.0)),
-            k::UwbUpdateStatus::kNumericalFault);
-  EXPECT_EQ((k::joseph_update_rank1<double, N>(x, P, h, 1.0, 0.0)),
-            k::UwbUpdateStatus::kNumericalFault);
-  Eigen::Matrix<double, N, N> Pneg = -P;
-  EXPECT_EQ((k::joseph_update_rank1<double, N>(x, Pneg, h, 1.0, 0.5)),
-            k::UwbUpdateStatus::kNumericalFault);  // S = -1 + 0.5 < 0
-  EXPECT_EQ(P, P0);
-  EXPECT_EQ(x.norm(), 0.0);
 }
 
 }  // namespace
