@@ -79,27 +79,27 @@ void check_period(double dt) {
   if (!(dt > 0) || !std::isfinite(dt)) bad("sample_period_s must be a positive number");
 }
 
-RangeDiag range_diag(const k::UwbUpdateDiag<double>& d) {
+RangeDiag range_diag(const k::ScalarUpdateDiag<double>& d) {
   RangeDiag r;
-  r.innovation_m = d.innovation_m;
-  r.innovation_var_m2 = d.innovation_var_m2;
+  r.innovation_m = d.innovation;
+  r.innovation_var_m2 = d.innovation_var;
   r.test_ratio = d.test_ratio;
   r.weight = d.weight;
   r.rejected = d.rejected;
   switch (d.status) {
-    case k::UwbUpdateStatus::kApplied:
+    case k::UpdateStatus::kApplied:
       r.status = "applied";
       break;
-    case k::UwbUpdateStatus::kRejectedGate:
+    case k::UpdateStatus::kRejectedGate:
       r.status = "rejected_gate";
       break;
-    case k::UwbUpdateStatus::kInvalidModel:
+    case k::UpdateStatus::kInvalidModel:
       r.status = "invalid_model";
       break;
-    case k::UwbUpdateStatus::kNumericalFault:
+    case k::UpdateStatus::kNumericalFault:
       r.status = "numerical_fault";
       break;
-    case k::UwbUpdateStatus::kNotInitialised:
+    case k::UpdateStatus::kNotInitialised:
       r.status = "not_initialised";
       break;
   }
@@ -292,7 +292,7 @@ int UwbPaperEkf::update_round(const std::vector<double>& ranges, const std::vect
     bad("update_round: ranges_m and have need one entry per anchor (" + std::to_string(n_) + ")");
   bool h[k::kUwbMaxAnchors] = {};
   for (int i = 0; i < n_; ++i) h[i] = have[static_cast<std::size_t>(i)];
-  k::UwbUpdateDiag<double> d[k::kUwbMaxAnchors];
+  k::ScalarUpdateDiag<double> d[k::kUwbMaxAnchors];
   const int applied = f_.update_round(ranges.data(), h, d);
   diag_.clear();
   for (int i = 0; i < n_; ++i) diag_.push_back(range_diag(d[i]));
@@ -573,7 +573,7 @@ RangeDiag ArmFusion::update_range(const std::string& tag, int anchor, double ran
                                   double age_s) {
   if (anchor < 0 || anchor >= k::ArmFusionIdx::kAnchors)
     bad("anchor " + std::to_string(anchor) + ": not an index 0..3");
-  k::UwbUpdateDiag<double> d;
+  k::ScalarUpdateDiag<double> d;
   f_.update_range(segment(tag), anchor, range_m, age_s, &d);
   return range_diag(d);
 }

@@ -105,7 +105,7 @@ ImuRecordingArrays read_imu_recording(const std::string& path);
 
 // ---- UWB ----------------------------------------------------------------------------------
 
-/// One range's diagnostics (kernels/uwb_update.hpp UwbUpdateDiag).
+/// One range's diagnostics (kernels/kalman_update.hpp ScalarUpdateDiag, in m and m^2).
 struct RangeDiag {
   double innovation_m = 0, innovation_var_m2 = 0, test_ratio = 0, weight = 1;
   bool rejected = true;
