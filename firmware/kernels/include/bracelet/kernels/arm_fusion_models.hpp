@@ -43,7 +43,7 @@
 
 namespace bracelet::kernels {
 
-/// A scalar measurement model: prediction, sparse-by-use H, R, validity (STYLE.md).
+/// A scalar measurement model: prediction, sparse-by-use H, R, validity.
 template <typename T>
 struct FusionScalarModel {
   T predicted = T(0);

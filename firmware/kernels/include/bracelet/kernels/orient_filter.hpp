@@ -19,7 +19,7 @@ namespace bracelet::kernels {
 
 enum class OrientFilterKind : std::uint8_t {
   kMadgwick = 0,  ///< the paper's filter (eq. 7-21), integration from MadgwickParams
-  kBest = 1,      ///< OrientEskf (issue 7)
+  kBest = 1,      ///< OrientEskf (orient_eskf.hpp): the project's error-state filter
 };
 
 /// "madgwick", "best".

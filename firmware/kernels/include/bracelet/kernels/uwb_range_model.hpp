@@ -5,7 +5,7 @@
 //   tag)
 //
 // a: anchor position in the navigation frame [m]; b: the anchor's range bias [m] (calibration data,
-// 0 in the paper's filter). The model returns prediction, H, R and validity (STYLE.md: one
+// 0 in the paper's filter). The model returns prediction, H, R and validity (one
 // measurement model per small unit). Degenerate case: a tag at (or within min_distance_m of) the
 // anchor has no defined direction, so the model is declared invalid and the range is not used; it
 // never divides by zero. Pure: no heap, no I/O, no exceptions.
