@@ -72,7 +72,8 @@ add_custom_command(
           --upper-arm "${BRACELET_MCU_CALIBRATION_UPPER_ARM}"
           --forearm "${BRACELET_MCU_CALIBRATION_FOREARM}" ${_cal}
   DEPENDS ${_cal_deps}
-  COMMENT "The MPU-9250 calibrations for the MCU image")
+  COMMENT "The MPU-9250 calibrations for the MCU image"
+  VERBATIM)  # keeps an empty file name as an argument (no calibration: the identity)
 enable_language(ASM)
 set_source_files_properties(${_asm} PROPERTIES OBJECT_DEPENDS ${_packed})
 
