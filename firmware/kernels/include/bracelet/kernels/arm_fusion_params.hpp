@@ -91,9 +91,12 @@ struct ArmFusionParams {
   /// then gets the weight it deserves. Default false (range_sigma_m throughout): where the
   /// default fits the radio it costs a little; for a radio of unknown noise turn it on.
   bool adapt_range_noise = false;
-  T range_noise_memory = T(500);       ///< [ranges] (about 6 s of two tags at 10 Hz)
-  T range_sigma_min_m = T(0.03);       ///< [m]
-  T range_sigma_max_m = T(0.3);        ///< [m]
+  T range_noise_memory = T(500);  ///< [ranges] (about 6 s of two tags at 10 Hz)
+  /// [m]: below the DW1000's line-of-sight noise (5-10 cm), so a run of lucky ranges cannot make
+  /// the filter overconfident.
+  T range_sigma_min_m = T(0.03);
+  /// [m]: NLOS excesses beyond this fail the gate anyway; a larger R would only let them in.
+  T range_sigma_max_m = T(0.3);
   T range_gate_chi2 = T(9);            ///< chi-square gate, 1 dof (3 sigma)
   T range_huber_k = T(2);              ///< Huber threshold [sigma]
   T range_max_innovation_m = T(0.25);  ///< innovations beyond this are rejected [m]
