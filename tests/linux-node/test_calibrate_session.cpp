@@ -29,10 +29,14 @@ int run(int (*cmd)(int, char**), std::vector<std::string> args) {
   return cmd(static_cast<int>(argv.size()), argv.data());
 }
 
-// A recording of the unit (synth-orient) as the text of a node trace (record-broad).
+// A recording of the unit (synth-orient) as the text of a node trace (record-broad). Each test
+// writes into a folder of its own: ctest runs these tests in parallel, and a recording another test
+// is rewriting reads as a truncated file.
 std::string node_trace(const std::string& motion, const std::string& seconds,
                        std::uint32_t poll_us = 0) {
-  const std::string dir = ::testing::TempDir() + "calsession_" + motion;
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string dir = ::testing::TempDir() + "calsession_" + info->test_suite_name() + "_" +
+                          info->name() + "_" + motion + "_" + std::to_string(poll_us);
   EXPECT_EQ(run(cmd_synth_orient,
                 {"synth-orient", "--out", dir, "--motion", motion, "--seed", "11", "--seconds",
                  seconds, "--hard-iron", "12,-30,7.5", "--soft-iron",
@@ -137,6 +141,7 @@ TEST(PolledTrace, ReplaysToTheOrientationsOfTheIntLine) {
   ASSERT_TRUE(trace::parse_trace(node_trace("tumble", "20"), "edge.trace", edge, err)) << err;
   ASSERT_TRUE(trace::parse_trace(node_trace("tumble", "20", 2000), "poll.trace", polled, err))
       << err;
+  ASSERT_FALSE(polled.header.devices.empty());
   EXPECT_EQ(polled.header.devices[0].get("data_ready"), "poll");
   EXPECT_EQ(polled.header.devices[0].get("poll_interval_us"), "2000");
   EXPECT_GT(polled.records.size(), 3 * edge.records.size());  // the polls and sleeps
