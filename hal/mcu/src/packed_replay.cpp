@@ -2,6 +2,8 @@
 
 #include "bracelet/hal/mcu/text.hpp"
 
+#include <cstring>
+
 namespace bracelet::hal::mcu {
 
 namespace {
@@ -216,21 +218,23 @@ const PackedReplay::Rec* PackedReplay::take(const Call& c) {
     default:
       break;
   }
-  for (std::uint32_t i = 0; i < c.wlen; ++i) {
-    const std::uint8_t got = c.w ? c.w[i] : 0;
-    if (got != r.w[i]) {
-      fail("written byte", c, &r, i);
-      return nullptr;
+  // The written bytes: one memcmp on the common path, the byte that differs found only on failure
+  // (the replay's decoding counts in the MCU image's tick cost, where the SPI peripheral would be).
+  if (c.wlen != 0 && (c.w == nullptr || std::memcmp(c.w, r.w, c.wlen) != 0)) {
+    for (std::uint32_t i = 0; i < c.wlen; ++i) {
+      if ((c.w ? c.w[i] : 0) != r.w[i]) {
+        fail("written byte", c, &r, i);
+        return nullptr;
+      }
     }
   }
-  if (!time_in_order(r)) {
+  // Only the two kinds that carry a time pay for the check (the tick's cost is measured with it).
+  if ((r.kind == kGpioWait || r.kind == kClockNow) && !time_in_order(r)) {
     fail(r.kind == kClockNow ? "clock-now value before the previous one (the clock goes back)"
                              : "edge time before the line's previous edge (the clock goes back)",
          c, &r);
     return nullptr;
   }
-  if (r.kind == kClockNow || (r.kind == kGpioWait && r.status == hal::Status::kOk))
-    last_good_us_ = r.value_us;
   ++next_;
   return &r;
 }
@@ -239,17 +243,18 @@ bool PackedReplay::time_in_order(const Rec& r) {
   if (r.kind == kClockNow) {
     if (have_now_ && r.value_us < last_now_us_) return false;
     have_now_ = true;
-    last_now_us_ = r.value_us;
+    last_now_us_ = last_good_us_ = r.value_us;
     return true;
   }
-  if (r.kind != kGpioWait || r.status != hal::Status::kOk) return true;
+  if (r.status != hal::Status::kOk) return true;  // a timed-out wait carries no time
   for (std::uint8_t i = 0; i < edge_lines_; ++i) {
     if (last_edge_[i].line != r.target) continue;
     if (r.value_us < last_edge_[i].t_us) return false;
-    last_edge_[i].t_us = r.value_us;
+    last_edge_[i].t_us = last_good_us_ = r.value_us;
     return true;
   }
   if (edge_lines_ < kEdgeLines) last_edge_[edge_lines_++] = {r.target, r.value_us};
+  last_good_us_ = r.value_us;
   return true;
 }
 
@@ -259,18 +264,14 @@ hal::Status PackedReplay::SpiPort::transfer(std::uint8_t cs, const std::uint8_t*
   const Call c{kSpi, cs, clock_hz, tx, static_cast<std::uint32_t>(len), 0, 0, 0, 0, 0};
   const Rec* r = r_.take(c);
   if (!r) return r_.failure_status();
-  if (rx && r->r) {
-    for (std::size_t i = 0; i < len; ++i) rx[i] = r->r[i];
-  }
+  if (rx && r->r) std::memcpy(rx, r->r, len);
   return r->status;
 }
 
 hal::Status PackedReplay::I2cPort::serve(const Call& c, std::uint8_t* data, std::size_t len) {
   const Rec* r = r_.take(c);
   if (!r) return r_.failure_status();
-  if (data && r->r) {
-    for (std::size_t i = 0; i < len; ++i) data[i] = r->r[i];
-  }
+  if (data && r->r) std::memcpy(data, r->r, len);
   return r->status;
 }
 

@@ -125,8 +125,9 @@ class PackedReplay {
 
   /// Decodes the next record and matches it; nullptr (error set) on a mismatch or at the end.
   const Rec* take(const Call& c);
-  /// The text reader's rule: clock-now values, and each line's successful edge times, never go
-  /// back (the first kEdgeLines lines are tracked; the arm node uses 4).
+  /// The text reader's rule for a gpio-wait or clock-now record: clock-now values, and each
+  /// line's successful edge times, never go back (the first kEdgeLines lines are tracked; the arm
+  /// node uses 4). Keeps last_good_us_.
   bool time_in_order(const Rec& r);
   bool decode(Rec& r);
   bool get_u8(std::uint8_t& v);
