@@ -71,13 +71,29 @@ const char* to_string(RecordError e) {
   return "?";
 }
 
+namespace {
+
+// CRC-16/CCITT-FALSE one byte at a time: entry b is the CRC register's change for a top byte b.
+// 512 bytes of flash instead of a bit loop, since every tick's record is checksummed.
+struct Crc16Table {
+  std::uint16_t v[256];
+  constexpr Crc16Table() : v() {
+    for (int b = 0; b < 256; ++b) {
+      std::uint16_t crc = static_cast<std::uint16_t>(b << 8);
+      for (int i = 0; i < 8; ++i)
+        crc = static_cast<std::uint16_t>((crc & 0x8000) ? (crc << 1) ^ 0x1021 : (crc << 1));
+      v[b] = crc;
+    }
+  }
+};
+constexpr Crc16Table kCrc16Table;
+
+}  // namespace
+
 std::uint16_t crc16_ccitt(const std::uint8_t* data, std::size_t len) {
   std::uint16_t crc = 0xffff;
-  for (std::size_t i = 0; i < len; ++i) {
-    crc = static_cast<std::uint16_t>(crc ^ (data[i] << 8));
-    for (int b = 0; b < 8; ++b)
-      crc = static_cast<std::uint16_t>((crc & 0x8000) ? (crc << 1) ^ 0x1021 : (crc << 1));
-  }
+  for (std::size_t i = 0; i < len; ++i)
+    crc = static_cast<std::uint16_t>((crc << 8) ^ kCrc16Table.v[((crc >> 8) ^ data[i]) & 0xFF]);
   return crc;
 }
 
