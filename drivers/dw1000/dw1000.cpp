@@ -152,8 +152,10 @@ std::size_t Dw1000::encode_header(bool write, std::uint8_t file, std::uint16_t s
 }
 
 Error Dw1000::read(std::uint8_t file, std::uint16_t sub, std::uint8_t* data, std::size_t len) {
-  std::uint8_t tx[kMaxXfer] = {};
-  std::uint8_t rx[kMaxXfer] = {};
+  // Only the h + len bytes sent are set (zeros after the header): clearing both full-size
+  // buffers on every register access was a measurable part of a tick on a Cortex-M.
+  std::uint8_t tx[kMaxXfer];
+  std::uint8_t rx[kMaxXfer];
   const std::size_t h = encode_header(false, file, sub, tx);
   if (file > reg::kFileIdMask || sub > reg::kMaxSubAddress || len + h > kMaxXfer) {
     set_detail("DW1000: read of register 0x%02X:0x%04X, %u octets, out of range", file, sub,
@@ -161,6 +163,7 @@ Error Dw1000::read(std::uint8_t file, std::uint16_t sub, std::uint8_t* data, std
     ++counters_.spi_errors;
     return Error::kSpi;
   }
+  std::memset(tx + h, 0, len);
   const hal::Status s = spi_.transfer(config_.spi_cs, tx, rx, h + len, spi_hz_);
   if (s != hal::Status::kOk) {
     set_detail("DW1000: SPI read of register 0x%02X:0x%04X failed (status %u)", file, sub,
@@ -174,7 +177,7 @@ Error Dw1000::read(std::uint8_t file, std::uint16_t sub, std::uint8_t* data, std
 
 Error Dw1000::write(std::uint8_t file, std::uint16_t sub, const std::uint8_t* data,
                     std::size_t len) {
-  std::uint8_t tx[kMaxXfer] = {};
+  std::uint8_t tx[kMaxXfer];  // header and data fill the h + len bytes sent
   const std::size_t h = encode_header(true, file, sub, tx);
   if (file > reg::kFileIdMask || sub > reg::kMaxSubAddress || len + h > kMaxXfer) {
     set_detail("DW1000: write of register 0x%02X:0x%04X, %u octets, out of range", file, sub,
