@@ -512,8 +512,11 @@ k::ArmFusionParams<double> fusion_params(double dt, const Settings& settings) {
         break;
       case app::BestSetStatus::kUnknownName:
         bad("ArmFusion: unknown setting '" + name + "' (known: " + app::kBestSettingNames + ")");
-      case app::BestSetStatus::kBadValue:
-        bad("ArmFusion: " + name + ": a switch takes 0 or 1, aux_period an integer 1..100");
+      case app::BestSetStatus::kBadValue: {
+        char why[80];
+        app::best_param_limits_text(name.c_str(), why, sizeof why);
+        bad("ArmFusion: " + name + ": " + why);
+      }
     }
   }
   p.sample_period_s = dt;

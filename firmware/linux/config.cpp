@@ -304,9 +304,12 @@ bool parse_config(const std::string& text, const std::string& source, NodeConfig
         case app::BestSetStatus::kUnknownName:
           error = at(key) + "unknown parameter (known: " + app::kBestSettingNames + ")";
           return false;
-        case app::BestSetStatus::kBadValue:
-          error = at(key) + "'" + v + "': a switch takes 0 or 1, aux_period an integer 1..100";
+        case app::BestSetStatus::kBadValue: {
+          char why[80];
+          app::best_param_limits_text(k.c_str(), why, sizeof why);
+          error = at(key) + "'" + v + "': " + why;
           return false;
+        }
       }
     } else if (key == "node.loop") {
       if (v == "imu")

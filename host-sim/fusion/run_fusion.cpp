@@ -48,8 +48,9 @@ bool apply_best_setting(const std::string& name_value, const char* option,
     case app::BestSetStatus::kBadValue:
       break;
   }
-  error = std::string(option) + " " + name_value +
-          ": a switch takes 0 or 1, aux_period an integer 1..100";
+  char why[80];
+  app::best_param_limits_text(name.c_str(), why, sizeof why);
+  error = std::string(option) + " " + name_value + ": " + why;
   return false;
 }
 

@@ -2,6 +2,9 @@
 // --best-set and the Linux program's [best] section use them.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include <cstring>
 #include <new>
 #include <string>
@@ -51,7 +54,9 @@ TEST(BestSettings, EveryNameOfTheListSetsAParameter) {
   for (const std::string& name : numbers) {
     const ZeroedParams defaults;
     ZeroedParams z;
-    const double v = name == "aux_period" ? 7.0 : 0.123;
+    app::BestSettingRange r{0, 0};
+    ASSERT_TRUE(app::best_param_range(name.c_str(), r)) << name;
+    const double v = name == "aux_period" ? 7.0 : r.min + 0.123 * (r.max - r.min);
     EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), v), app::BestSetStatus::kOk) << name;
     EXPECT_FALSE(z.same(defaults)) << name;
   }
@@ -112,8 +117,57 @@ TEST(BestSettings, HostTextFormNamesTheOptionInItsErrors) {
   EXPECT_FALSE(apply_best_setting("girdel=1", "--set", p, error));
   EXPECT_EQ(error.rfind("--set: unknown parameter 'girdel' (known: gyr_noise,", 0), 0u) << error;
   EXPECT_FALSE(apply_best_setting("girdle=3", "--set", p, error));
-  EXPECT_EQ(error, "--set girdle=3: a switch takes 0 or 1, aux_period an integer 1..100");
+  EXPECT_EQ(error, "--set girdle=3: a switch takes 0 or 1");
+  EXPECT_FALSE(apply_best_setting("range_gate=-9", "--set", p, error));
+  EXPECT_EQ(error, "--set range_gate=-9: outside its limits [0.1, 1000]");
   EXPECT_EQ(p.girdle0_sigma_m_per_rad, 0.02);
+}
+
+// Every number has declared limits that hold its default (for float, double and fixed point), and
+// values outside them, NaN and infinities change nothing: a negative gate (which turned the gate
+// off), a zero range sigma (which rejected every range), an initial sigma of 1e300 (inf in its
+// square).
+TEST(BestSettings, EveryNumberHasLimitsThatHoldItsDefault) {
+  const std::string names = app::kBestSettingNames;
+  const std::vector<std::string> numbers = split(names.substr(0, names.find(" (integer")), ", ");
+  const k::ArmFusionParams<double> d;
+  for (const std::string& name : numbers) {
+    if (name == "aux_period") continue;
+    app::BestSettingRange r{0, 0};
+    ASSERT_TRUE(app::best_param_range(name.c_str(), r)) << name;
+    EXPECT_LT(r.min, r.max) << name;
+    EXPECT_GE(r.min, 0.0) << name;
+    EXPECT_LT(r.max, 2048.0) << name;  // the fixed-point scalar's range
+    // The default lies within: setting the limits themselves works, beyond them does not.
+    ZeroedParams z;
+    EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), r.min), app::BestSetStatus::kOk) << name;
+    EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), r.max), app::BestSetStatus::kOk) << name;
+    const ZeroedParams before(z);
+    for (double bad :
+         {r.min - 1e-3 - std::abs(r.min) * 0.5, r.max * 1.5 + 1.0, 1e300,
+          std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+      EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), bad), app::BestSetStatus::kBadValue)
+          << name << " " << bad;
+    }
+    EXPECT_TRUE(z.same(before)) << name;
+  }
+  // Every default within its limits.
+  using Tb = app::detail::BestTables<double>;
+  for (const auto& n : Tb::kNumbers) {
+    EXPECT_GE(d.*n.member, n.range.min) << n.name;
+    EXPECT_LE(d.*n.member, n.range.max) << n.name;
+  }
+  for (const auto& n : Tb::kAxesNumbers) {
+    EXPECT_GE(d.elbow_axes.*n.member, n.range.min) << n.name;
+    EXPECT_LE(d.elbow_axes.*n.member, n.range.max) << n.name;
+  }
+  k::ArmFusionParams<double> p;
+  EXPECT_EQ(app::set_best_param(p, "range_sigma", 0), app::BestSetStatus::kBadValue);
+  EXPECT_EQ(app::set_best_param(p, "range_gate", -9), app::BestSetStatus::kBadValue);
+  EXPECT_EQ(app::set_best_param(p, "att0", 1e300), app::BestSetStatus::kBadValue);
+  char why[80];
+  app::best_param_limits_text("range_sigma", why, sizeof why);
+  EXPECT_STREQ(why, "outside its limits [0.001, 10]");
 }
 
 }  // namespace

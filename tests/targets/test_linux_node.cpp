@@ -436,6 +436,8 @@ TEST(LinuxArmConfig, ErrorsNameFileAndKey) {
   fails(edit("units = 2", "units = 1"), "[forearm] forearm.");
   fails(edit("loop = arm", "loop = imu"), "this section needs node.loop = arm");
   fails(edit("girdle = 1", "girdle = 2"), "arm.conf:37: best.girdle: '2': a switch takes 0 or 1");
+  fails(edit("girdle = 1", "range_gate = -9"),
+        "arm.conf:37: best.range_gate: '-9': outside its limits [0.1, 1000]");
   fails(edit("girdle = 1", "girdel = 1"), "arm.conf:37: best.girdel: unknown parameter (known: ");
   fails(edit("range_sigma = 0.08", "range_sigma = 8 cm"),
         "arm.conf:38: best.range_sigma: '8 cm' is not a number");

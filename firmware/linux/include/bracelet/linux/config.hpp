@@ -69,8 +69,9 @@
 //   elbow_axis_ua = 1 0 0       optional, with pronation_axis_fa: the elbow's flexion axis in the
 //   pronation_axis_fa = 0 0 1   upper-arm unit's frame and the pronation axis in the forearm
 //                               unit's (best's priors; estimated from the motion without them)
-//   [best] with method = best: the filter's parameters by name, NAME = NUMBER (SI units; the
-//                               names of app/best_settings.hpp, listed in host-sim/fusion/
+//   [best] with method = best: the filter's parameters by name, NAME = NUMBER (SI units, within
+//                               the limits declared beside the names in app/best_settings.hpp,
+//                               listed in host-sim/fusion/
 //                               README.md), e.g. girdle = 1 (the optional shoulder-girdle
 //                               states), mount = 1 (mounting errors); a human subject:
 //                               girdle = 1, mount = 1, acc_sigma = 0.4, elbow_sigma = 0.05
