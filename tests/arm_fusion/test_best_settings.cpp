@@ -60,7 +60,7 @@ TEST(BestSettings, EveryNameOfTheListSetsAParameter) {
     EXPECT_EQ(app::set_best_param(*z.p, name.c_str(), v), app::BestSetStatus::kOk) << name;
     EXPECT_FALSE(z.same(defaults)) << name;
   }
-  EXPECT_EQ(numbers.size(), 48u);
+  EXPECT_EQ(numbers.size(), 51u);
   k::ArmFusionParams<float> f;
   ASSERT_EQ(app::set_best_param(f, "range_sigma", 0.08), app::BestSetStatus::kOk);
   EXPECT_EQ(f.range_sigma_m, 0.08f);

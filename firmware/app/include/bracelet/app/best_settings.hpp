@@ -29,6 +29,7 @@ inline constexpr const char* kBestSettingNames =
     "mag_huber, mag_innov_tau, mag_innov_tol, mag_bias0, mag_bias_rw, elbow_sigma, gyr_scale0, "
     "gyr_scale_rw, girdle0, girdle_rw, mount0, mount_rw, elbow_gate, elbow_memory, elbow_known, "
     "elbow_confirm, elbow_fit_max, elbow_axes_sigma, elbow_rate_floor, elbow_corr, cal_tilt0, "
+    "gyr_max, reset_windows, reset_att, "
     "aux_period (integer "
     "1-100); switches (0/1): range_bias, acc_bias, "
     "mag_bias, gyr_scale, girdle, mount, acc_kin, mag, elbow, mount_follow, range_adapt";
@@ -109,7 +110,10 @@ struct BestTables {
       {"mount0", &P::mount0_sigma_rad, kAngle0},
       {"mount_rw", &P::mount_rw_rad_rt_s, kRw},
       {"elbow_gate", &P::elbow_gate_chi2, kGate},
-      {"cal_tilt0", &P::calibration_pose_tilt_sigma_rad, kAngle0}};
+      {"cal_tilt0", &P::calibration_pose_tilt_sigma_rad, kAngle0},
+      {"gyr_max", &P::gyr_max_rad_s, {1.0, 1000.0}},
+      {"reset_windows", &P::reset_after_gated_windows, {0.0, 1000.0}},
+      {"reset_att", &P::reset_att_sigma_rad, kAngle0}};
   static constexpr AxesNumber kAxesNumbers[] = {
       {"elbow_memory", &A::memory_s, {1.0, 2000.0}},
       {"elbow_known", &A::flexion_known_rad, {1e-3, 3.2}},

@@ -176,7 +176,9 @@ class ArmFusion {
                  ArmFusionTransition<T>* transition = nullptr) {
     if (state_.aux_left == 0) state_.aux_left = params_.aux_period_ticks;
     --state_.aux_left;
-    if (!all_finite(gyr_ua_rad_s) || !all_finite(gyr_fa_rad_s)) {
+    if (!all_finite(gyr_ua_rad_s) || !all_finite(gyr_fa_rad_s) ||
+        gyr_ua_rad_s.cwiseAbs().maxCoeff() > params_.gyr_max_rad_s ||
+        gyr_fa_rad_s.cwiseAbs().maxCoeff() > params_.gyr_max_rad_s) {
       ++state_.counters.gyr_skipped;
       return;
     }
@@ -361,18 +363,20 @@ class ArmFusion {
     win.acc_n = 0;
     T r = params_.acc_sigma * params_.acc_sigma * (T(1) + e2);
     if (n > 1) r = r * inv_n;
-    int applied = 0;
+    int applied = 0, gated = 0;
     for (int c = 0; c < 2; ++c) {
       const FusionScalarModel<T> m = fusion_tilt_model_nav(seg, w, v, C, c, r);
       if (!m.valid) continue;
-      if (apply(m, T(0) - m.predicted, params_.acc_gate_chi2, T(100), params_.acc_huber_k,
-                nullptr)) {
+      ScalarUpdateDiag<T> d;
+      if (apply(m, T(0) - m.predicted, params_.acc_gate_chi2, T(100), params_.acc_huber_k, &d)) {
         ++applied;
       } else {
         ++state_.counters.acc_rejected;
+        if (d.status == UpdateStatus::kRejectedGate) ++gated;
       }
     }
     if (applied > 0) ++state_.counters.acc_applied;
+    if (applied > 0 || gated > 0) supervise_attitude(seg, gated > 0);
     return applied;
   }
 
@@ -536,6 +540,33 @@ class ArmFusion {
   ArmPose<T> pose() const { return fusion_pose(arm_, state_.x, params_.estimate_girdle); }
 
  private:
+  /// The supervisor (Params::reset_after_gated_windows): a window of a segment's tilt or heading
+  /// update that was computed but gated counts; reset_after_gated_windows of them in a row take
+  /// the attitude to be lost and re-open its covariance. The attitude block's rows and columns are
+  /// cleared and its diagonal set to at least reset_att_sigma_rad^2: P stays symmetric positive
+  /// semi-definite (a principal block of P beside a positive diagonal).
+  void supervise_attitude(Segment seg, bool gated) {
+    std::uint16_t& n = state_.aiding_gated_in_a_row[static_cast<int>(seg)];
+    if (!gated) {
+      n = 0;
+      return;
+    }
+    if (n < 0xFFFF) ++n;
+    if (!(params_.reset_after_gated_windows > T(0)) || T(n) < params_.reset_after_gated_windows)
+      return;
+    n = 0;
+    const int a0 = seg == Segment::kUpperArm ? Idx::kAttUa : Idx::kAttFa;
+    const T v = params_.reset_att_sigma_rad * params_.reset_att_sigma_rad;
+    FusionMat<T>& P = state_.P;
+    for (int i = a0; i < a0 + 3; ++i) {
+      const T keep = P(i, i) > v ? P(i, i) : v;
+      P.row(i).setZero();
+      P.col(i).setZero();
+      P(i, i) = keep;
+    }
+    ++state_.counters.attitude_resets;
+  }
+
   /// The leading states the propagation and the updates touch: all, or without the trailing
   /// blocks that are held (mounting; then girdle): their rows and columns of P are zero then.
   /// With the mounting estimated and the girdle held, the girdle block is inside and stays zero

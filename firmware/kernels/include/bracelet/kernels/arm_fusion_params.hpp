@@ -22,6 +22,11 @@ struct ArmFusionParams {
   /// defaults of this struct were chosen on simulated seeds 1-2 of the `paper` profile
   /// (host-sim/fusion/README.md) and evaluated on others.
   T gyr_noise_rad_s_rt_hz = T(1e-2);
+  /// A gyro sample whose rate exceeds this on any axis is a fault, not a rotation: the tick is not
+  /// propagated (counted in gyr_skipped). Default 50 rad/s, above the MPU-9250's largest full
+  /// scale (2000 deg/s = 34.9 rad/s): the driver flags clipped samples; this catches what reaches
+  /// the filter without a driver (recorded data, a corrupt bus).
+  T gyr_max_rad_s = T(50);
   /// Gyro bias random walk [rad/s^2/sqrt(Hz)]. Default 2e-5 (Gauss-Markov 0.005 dps, tau 100 s).
   T gyr_bias_rw_rad_s2_rt_hz = T(2e-5);
   /// Shoulder random walk [m/sqrt(s)]. Default 2e-4: the shoulder of a standing subject moves by
@@ -155,6 +160,16 @@ struct ArmFusionParams {
   /// (mag). 1: every tick, on that tick's sample. Default 10 (10 Hz): on the held-out simulated
   /// trials within 0.01 cm of 1 (host-sim/fusion/README.md), at a tenth of those updates' cost.
   int aux_period_ticks = 10;
+
+  /// Supervisor: after this many tilt windows of a segment in a row whose update was computed
+  /// but gated (the accelerometer's gravity direction far outside the attitude's covariance) the
+  /// filter takes the segment's attitude to be lost (a gyro spike, a knock, a bad start rotated
+  /// it further than its covariance says) and re-opens that attitude's covariance to
+  /// reset_att_sigma_rad, uncorrelated, so that the tilt, heading and range updates can pull it
+  /// back: otherwise the gates keep out the very data that would. Windows left out for motion
+  /// (acc_reject) do not count. 0: never. Default 3 (0.3 s at the default window).
+  T reset_after_gated_windows = T(3);
+  T reset_att_sigma_rad = T(0.5);  ///< [rad] the re-opened attitude sigma
 };
 
 /// Counters and the latest diagnostics (Fusion's flags, filterpy's y/S).
@@ -166,6 +181,8 @@ struct ArmFusionCounters {
   /// gated (the window's data contradicted the constraint).
   std::uint32_t elbow_applied = 0, elbow_suspended = 0, elbow_gated = 0;
   std::uint32_t numerical_faults = 0, gyr_skipped = 0;
+  /// Supervisor resets of a segment's attitude covariance (reset_after_gated_windows).
+  std::uint32_t attitude_resets = 0;
 };
 
 /// Where the filter starts: the still start's result (calibration_pose.hpp) or given poses.

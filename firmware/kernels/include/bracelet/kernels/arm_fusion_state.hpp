@@ -176,7 +176,9 @@ struct ArmFusionState {
   FusionMounting<T> mounting;  ///< how the mountings are held (reset())
   ElbowAxes<T> elbow_axes;     ///< the elbow's axes from the motion
   bool elbow_active = false;   ///< the last elbow window applied the constraint
-  T range_var_m2 = T(0);       ///< the ranges' noise variance in use [m^2] (reset: range_sigma_m^2)
+  /// Per segment: tilt windows gated in a row (the supervisor's count).
+  std::uint16_t aiding_gated_in_a_row[2] = {0, 0};
+  T range_var_m2 = T(0);  ///< the ranges' noise variance in use [m^2] (reset: range_sigma_m^2)
   /// The window's data for the elbow's axes: the sum of the relative rate w_rel = M w_fa - w_ua
   /// (upper-arm unit frame) [rad/s], of |w_fa|^2 [rad^2/s^2], their count, and M at the window's
   /// middle.
