@@ -1,4 +1,5 @@
 // host-sim uwb-rcv / eval-uwb-rcv: the UWB filters on the rcv_uwb recordings.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -146,21 +147,110 @@ bool parse_source(const std::string& v, UwbRunOptions& opt) {
   return false;
 }
 
+/// The run options both commands take (filter, source, bias, the robust filter's settings).
+/// Returns 1 when argv[i] was one (i advanced past its value), 0 when it is not, 2 on a usage
+/// error (message printed).
+int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptions& opt) {
+  const std::string a = argv[i];
+  static const char* const kValued[] = {
+      "--filter",    "--source",     "--bias",       "--motion",      "--bias-states",
+      "--range-sigma", "--acc-psd",  "--pos-psd",    "--gate",        "--huber",
+      "--calib-s",   "--height-sigma", "--bias-sigma", "--bias-tau",  "--pw-db",
+      "--pw-ref",    "--pw-max"};
+  bool known = false;
+  for (const char* k : kValued) known = known || a == k;
+  if (!known) return 0;
+  if (i + 1 >= argc) {
+    std::fprintf(stderr, "%s: %s needs a value\n", cmd, a.c_str());
+    return 2;
+  }
+  const std::string v = argv[++i];
+  if (a == "--filter") {
+    if (v == "robust") {
+      opt.filter = UwbFilterKind::kRobust;
+    } else if (v == "paper") {
+      opt.filter = UwbFilterKind::kPaper;
+    } else {
+      std::fprintf(stderr, "%s: unknown filter '%s' (robust, paper)\n", cmd, v.c_str());
+      return 2;
+    }
+  } else if (a == "--source") {
+    if (!parse_source(v, opt)) return 2;
+  } else if (a == "--bias-states") {
+    if (v == "none") {
+      opt.robust.bias_states = kernels::UwbBiasStates::kNone;
+    } else if (v == "common") {
+      opt.robust.bias_states = kernels::UwbBiasStates::kCommon;
+    } else if (v == "anchor") {
+      opt.robust.bias_states = kernels::UwbBiasStates::kPerAnchor;
+    } else {
+      std::fprintf(stderr, "%s: unknown bias states '%s' (none, common, anchor)\n", cmd,
+                   v.c_str());
+      return 2;
+    }
+  } else if (a == "--motion") {
+    if (v == "cv") {
+      opt.robust.motion = kernels::UwbMotionModel::kConstantVelocity;
+    } else if (v == "rw") {
+      opt.robust.motion = kernels::UwbMotionModel::kRandomWalk;
+    } else {
+      std::fprintf(stderr, "%s: unknown motion model '%s' (cv, rw)\n", cmd, v.c_str());
+      return 2;
+    }
+  } else if (a == "--bias") {
+    if (v == "calib") {
+      opt.bias = UwbBiasMode::kCalibrate;
+    } else if (v == "none") {
+      opt.bias = UwbBiasMode::kNone;
+    } else {
+      double b = 0;
+      if (!parse_number(v.c_str(), b) || !(b > -5.0 && b < 5.0)) {
+        std::fprintf(stderr, "%s: --bias: '%s' is not calib, none or metres in (-5, 5)\n", cmd,
+                     v.c_str());
+        return 2;
+      }
+      opt.bias = UwbBiasMode::kFixed;
+      opt.bias_fixed_m = b;
+    }
+  } else {
+    double x = 0;
+    if (!parse_number(v.c_str(), x) || !(std::abs(x) < 1e3) || (x < 0.0 && a != "--pw-ref")) {
+      std::fprintf(stderr, "%s: %s: '%s' is not a number in [0, 1000)\n", cmd, a.c_str(),
+                   v.c_str());
+      return 2;
+    }
+    if (a == "--range-sigma") opt.robust.range_sigma_m = x;
+    if (a == "--acc-psd") opt.robust.acc_psd_m2_s3 = x;
+    if (a == "--pos-psd") opt.robust.pos_psd_m2_s = x;
+    if (a == "--gate") opt.robust.gate_chi2 = x;
+    if (a == "--huber") opt.robust.huber_k = x;
+    if (a == "--calib-s") opt.calib_s = x;
+    if (a == "--height-sigma") opt.robust.height_prior_sigma_m = x;
+    if (a == "--bias-sigma") opt.robust.bias_sigma_m = x;
+    if (a == "--bias-tau") opt.robust.bias_tau_s = x;
+    if (a == "--pw-db") opt.rx_power_sigma.db_per_sigma = x;
+    if (a == "--pw-ref") opt.rx_power_sigma.ref_dbm = x;
+    if (a == "--pw-max") opt.rx_power_sigma.max_scale = x;
+  }
+  return 1;
+}
+
 }  // namespace
 
 int cmd_uwb_rcv(int argc, char** argv) {
   UwbRunOptions opt = default_uwb_rcv_options();
   std::string seq_dir, out, diag;
+  std::vector<std::string> inject;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    const bool has_value = i + 1 < argc;
     if (a == "--help" || a == "-h") {
       std::fputs(kUwbRcvHelp, stdout);
       return 0;
     }
-    if ((a == "--out" || a == "--filter" || a == "--source" || a == "--bias" || a == "--motion" ||
-         a == "--diag" || a == "--bias-states") &&
-        !has_value) {
+    const int r = parse_run_option("uwb-rcv", argc, argv, i, opt);
+    if (r == 2) return 2;
+    if (r == 1) continue;
+    if ((a == "--out" || a == "--diag" || a == "--inject-bias") && i + 1 >= argc) {
       std::fprintf(stderr, "uwb-rcv: %s needs a value\n", a.c_str());
       return 2;
     }
@@ -168,83 +258,8 @@ int cmd_uwb_rcv(int argc, char** argv) {
       out = argv[++i];
     } else if (a == "--diag") {
       diag = argv[++i];
-    } else if (a == "--filter") {
-      const std::string v = argv[++i];
-      if (v == "robust") {
-        opt.filter = UwbFilterKind::kRobust;
-      } else if (v == "paper") {
-        opt.filter = UwbFilterKind::kPaper;
-      } else {
-        std::fprintf(stderr, "uwb-rcv: unknown filter '%s' (robust, paper)\n", v.c_str());
-        return 2;
-      }
-    } else if (a == "--source") {
-      if (!parse_source(argv[++i], opt)) return 2;
-    } else if (a == "--bias-states") {
-      const std::string v = argv[++i];
-      if (v == "none") {
-        opt.robust.bias_states = kernels::UwbBiasStates::kNone;
-      } else if (v == "common") {
-        opt.robust.bias_states = kernels::UwbBiasStates::kCommon;
-      } else if (v == "anchor") {
-        opt.robust.bias_states = kernels::UwbBiasStates::kPerAnchor;
-      } else {
-        std::fprintf(stderr, "uwb-rcv: unknown bias states '%s' (none, common, anchor)\n",
-                     v.c_str());
-        return 2;
-      }
-    } else if (a == "--motion") {
-      const std::string v = argv[++i];
-      if (v == "cv") {
-        opt.robust.motion = kernels::UwbMotionModel::kConstantVelocity;
-      } else if (v == "rw") {
-        opt.robust.motion = kernels::UwbMotionModel::kRandomWalk;
-      } else {
-        std::fprintf(stderr, "uwb-rcv: unknown motion model '%s' (cv, rw)\n", v.c_str());
-        return 2;
-      }
-    } else if (a == "--range-sigma" || a == "--acc-psd" || a == "--pos-psd" || a == "--gate" ||
-               a == "--huber" || a == "--calib-s" || a == "--height-sigma" || a == "--bias-sigma" ||
-               a == "--bias-tau" || a == "--pw-db" || a == "--pw-ref" || a == "--pw-max") {
-      if (!has_value) {
-        std::fprintf(stderr, "uwb-rcv: %s needs a value\n", a.c_str());
-        return 2;
-      }
-      const std::string v = argv[++i];
-      double x = 0;
-      if (!parse_number(v.c_str(), x) || !(std::abs(x) < 1e3) || (x < 0.0 && a != "--pw-ref")) {
-        std::fprintf(stderr, "uwb-rcv: %s: '%s' is not a number in [0, 1000)\n", a.c_str(),
-                     v.c_str());
-        return 2;
-      }
-      if (a == "--range-sigma") opt.robust.range_sigma_m = x;
-      if (a == "--acc-psd") opt.robust.acc_psd_m2_s3 = x;
-      if (a == "--pos-psd") opt.robust.pos_psd_m2_s = x;
-      if (a == "--gate") opt.robust.gate_chi2 = x;
-      if (a == "--huber") opt.robust.huber_k = x;
-      if (a == "--calib-s") opt.calib_s = x;
-      if (a == "--height-sigma") opt.robust.height_prior_sigma_m = x;
-      if (a == "--bias-sigma") opt.robust.bias_sigma_m = x;
-      if (a == "--bias-tau") opt.robust.bias_tau_s = x;
-      if (a == "--pw-db") opt.rx_power_sigma.db_per_sigma = x;
-      if (a == "--pw-ref") opt.rx_power_sigma.ref_dbm = x;
-      if (a == "--pw-max") opt.rx_power_sigma.max_scale = x;
-    } else if (a == "--bias") {
-      const std::string v = argv[++i];
-      if (v == "calib") {
-        opt.bias = UwbBiasMode::kCalibrate;
-      } else if (v == "none") {
-        opt.bias = UwbBiasMode::kNone;
-      } else {
-        double b = 0;
-        if (!parse_number(v.c_str(), b) || !(b > -5.0 && b < 5.0)) {
-          std::fprintf(stderr, "uwb-rcv: --bias: '%s' is not calib, none or metres in (-5, 5)\n",
-                       v.c_str());
-          return 2;
-        }
-        opt.bias = UwbBiasMode::kFixed;
-        opt.bias_fixed_m = b;
-      }
+    } else if (a == "--inject-bias") {
+      inject.push_back(argv[++i]);
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "uwb-rcv: unknown option '%s'\n\n%s", a.c_str(), kUwbRcvHelp);
       return 2;
@@ -264,6 +279,17 @@ int cmd_uwb_rcv(int argc, char** argv) {
   if (!load_rcv_sequence(seq_dir, seq, err)) {
     std::fprintf(stderr, "uwb-rcv: %s\n", err.c_str());
     return 1;
+  }
+  for (const std::string& spec : inject) {
+    UwbInjectedBias b;
+    std::string why;
+    if (!parse_injected_bias(spec, static_cast<int>(seq.anchors_m.size()), b, why)) {
+      std::fprintf(stderr, "uwb-rcv: --inject-bias: %s\n", why.c_str());
+      return 2;
+    }
+    opt.inject.push_back(b);
+    std::printf("injected: anchor %d ranges + %.3f m at the start to %.3f m at the end\n",
+                b.anchor + 1, b.start_m, b.end_m);
   }
   const UwbRunResult res = run_uwb_rcv(seq, opt);
   std::printf("uwb-rcv %s: filter %s, source %s, %zu anchors, %zu ranges\n", seq_dir.c_str(),
@@ -287,25 +313,122 @@ int cmd_uwb_rcv(int argc, char** argv) {
   return res.stats.finite ? 0 : 1;
 }
 
+namespace {
+
+/// The injected-bias cases of `eval-uwb-rcv --inject-suite`, per anchor.
+struct InjectCase {
+  const char* name;
+  double start_m, end_m;
+};
+const InjectCase kInjectCases[] = {
+    {"+0.3", 0.3, 0.3}, {"+0.6", 0.6, 0.6}, {"-0.4", -0.4, -0.4}, {"0>+0.6", 0.0, 0.6}};
+
+/// Runs the robust filter of `base` on every sequence clean and with each injected case on each
+/// anchor; prints one row per run and a summary per sequence. False on a load failure or a run
+/// without rows.
+bool run_inject_suite(const std::string& data_dir, const UwbRunOptions& base) {
+  std::printf("%-10s %-10s %5s %6s %6s %6s %6s %7s %5s %5s\n", "sequence", "case", "rows", "x",
+              "y", "z", "horiz", "maxhor", "rej", "dwt");
+  bool ok = true;
+  double sum_all = 0.0, worst_all = 0.0;
+  int n_all = 0;
+  for (int k = 1; k <= 3; ++k) {
+    const std::string dir = data_dir + "/sequence" + std::to_string(k);
+    RcvSequence seq;
+    std::string err;
+    if (!load_rcv_sequence(dir, seq, err)) {
+      std::fprintf(stderr, "eval-uwb-rcv: %s\n", err.c_str());
+      return false;
+    }
+    double clean = 0.0, sum = 0.0, worst = 0.0;
+    int n = 0;
+    const int na = static_cast<int>(seq.anchors_m.size());
+    for (int c = -1; c < na * 4; ++c) {
+      UwbRunOptions o = base;
+      o.filter = UwbFilterKind::kRobust;
+      std::string name = "clean";
+      if (c >= 0) {
+        const InjectCase& ic = kInjectCases[c % 4];
+        o.inject.push_back({c / 4, ic.start_m, ic.end_m});
+        name = "a" + std::to_string(c / 4 + 1) + " " + ic.name;
+      }
+      if (o.source_name == "ds-twr" && !parse_source("ds-twr", o)) return false;
+      const UwbRunResult res = run_uwb_rcv(seq, o);
+      const UwbRunStats& s = res.stats;
+      std::printf("%-10s %-10s %5d %6.3f %6.3f %6.3f %6.3f %7.3f %5d %5d%s\n",
+                  ("sequence" + std::to_string(k)).c_str(), name.c_str(), s.n_eval, s.rmse_x,
+                  s.rmse_y, s.rmse_z, s.rmse_h, s.max_h_err, s.rejected, s.downweighted,
+                  s.finite ? "" : " NON-FINITE");
+      ok = ok && s.finite && s.n_eval > 0;
+      if (c < 0) {
+        clean = s.rmse_h;
+      } else {
+        sum += s.rmse_h;
+        worst = std::max(worst, s.rmse_h);
+        ++n;
+      }
+    }
+    std::printf("sequence%d: clean %.3f, injected mean %.3f, worst %.3f (%d cases)\n", k, clean,
+                n > 0 ? sum / n : 0.0, worst, n);
+    sum_all += sum;
+    n_all += n;
+    worst_all = std::max(worst_all, worst);
+  }
+  std::printf("all injected: mean %.3f, worst %.3f (%d cases)\n",
+              n_all > 0 ? sum_all / n_all : 0.0, worst_all, n_all);
+  std::printf(
+      "Horizontal RMSE in m over the rows after the first 15 s, robust filter. Cases: anchor K's\n"
+      "ranges + 0.3 m, + 0.6 m, - 0.4 m for the whole sequence, and a drift from 0 to + 0.6 m.\n");
+  return ok;
+}
+
+}  // namespace
+
 int cmd_eval_uwb_rcv(int argc, char** argv) {
   std::string data_dir = "../shared/data/rcv_uwb";
   UwbRunOptions base = default_uwb_rcv_options();
-  bool limit = false;
+  bool limit = false, suite = false;
+  std::vector<std::string> inject;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::fputs(kEvalHelp, stdout);
       return 0;
-    } else if (a == "--source" && i + 1 < argc) {
-      if (!parse_source(argv[++i], base)) return 2;
-    } else if (a == "--limit") {
+    }
+    const int r = parse_run_option("eval-uwb-rcv", argc, argv, i, base);
+    if (r == 2) return 2;
+    if (r == 1) continue;
+    if (a == "--limit") {
       limit = true;
+    } else if (a == "--inject-suite") {
+      suite = true;
+    } else if (a == "--inject-bias") {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "eval-uwb-rcv: --inject-bias needs a value\n");
+        return 2;
+      }
+      inject.push_back(argv[++i]);
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "eval-uwb-rcv: unknown option '%s'\n\n%s", a.c_str(), kEvalHelp);
       return 2;
     } else {
       data_dir = a;
     }
+  }
+  for (const std::string& spec : inject) {
+    UwbInjectedBias b;
+    std::string why;
+    // rcv_uwb has four anchors in every sequence; a sequence with fewer fails below by name.
+    if (!parse_injected_bias(spec, kernels::kUwbMaxAnchors, b, why)) {
+      std::fprintf(stderr, "eval-uwb-rcv: --inject-bias: %s\n", why.c_str());
+      return 2;
+    }
+    base.inject.push_back(b);
+  }
+  if (suite) {
+    std::printf("eval-uwb-rcv %s --inject-suite (source %s)\n", data_dir.c_str(),
+                base.source_name.c_str());
+    return run_inject_suite(data_dir, base) ? 0 : 1;
   }
   std::printf("eval-uwb-rcv %s (source %s; settings chosen on sequence1, sequences 2-3 held out)\n",
               data_dir.c_str(), base.source_name.c_str());
@@ -319,6 +442,13 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
     if (!load_rcv_sequence(dir, seq, err)) {
       std::fprintf(stderr, "eval-uwb-rcv: %s\n", err.c_str());
       return 1;
+    }
+    for (const UwbInjectedBias& b : base.inject) {
+      if (b.anchor >= static_cast<int>(seq.anchors_m.size())) {
+        std::fprintf(stderr, "eval-uwb-rcv: --inject-bias: %s has no anchor %d\n", dir.c_str(),
+                     b.anchor + 1);
+        return 2;
+      }
     }
     struct Variant {
       const char* name;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "bracelet/kernels/uwb_bias.hpp"
+#include "io/cli.hpp"
 #include "uwb/range_source.hpp"
 
 namespace bracelet::hostsim {
@@ -113,6 +114,38 @@ void evaluate(const RcvSequence& seq, const UwbRunOptions& opt, UwbRunResult& re
 
 }  // namespace
 
+bool parse_injected_bias(const std::string& text, int n_anchors, UwbInjectedBias& out,
+                         std::string& why) {
+  std::vector<std::string> parts;
+  size_t from = 0;
+  while (true) {
+    const size_t c = text.find(':', from);
+    parts.push_back(text.substr(from, c == std::string::npos ? std::string::npos : c - from));
+    if (c == std::string::npos) break;
+    from = c + 1;
+  }
+  if (parts.size() < 2 || parts.size() > 3) {
+    why = "'" + text + "' is not ANCHOR:METRES[:METRES_AT_END]";
+    return false;
+  }
+  long k = 0;
+  if (!parse_integer(parts[0].c_str(), k) || k < 1 || k > n_anchors) {
+    why = "anchor '" + parts[0] + "' is not an integer in 1.." + std::to_string(n_anchors);
+    return false;
+  }
+  double v[2] = {0.0, 0.0};
+  for (size_t i = 1; i < parts.size(); ++i) {
+    if (!parse_number(parts[i].c_str(), v[i - 1]) || !(v[i - 1] >= -5.0 && v[i - 1] <= 5.0)) {
+      why = "'" + parts[i] + "' is not a number of metres in [-5, 5]";
+      return false;
+    }
+  }
+  out.anchor = static_cast<int>(k - 1);
+  out.start_m = v[0];
+  out.end_m = parts.size() == 3 ? v[1] : v[0];
+  return true;
+}
+
 UwbRunOptions default_uwb_rcv_options() {
   UwbRunOptions o;
   std::string why;
@@ -152,14 +185,21 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
 
   const std::vector<double> oracle = oracle_error(seq, o.oracle_bias_window_s);
 
+  const double t_first = seq.ranges.front().t_s;
+  const double t_span = seq.ranges.back().t_s - t_first;
   double t_prev = seq.ranges.front().t_s;
   for (size_t ri = 0; ri < seq.ranges.size(); ++ri) {
-    const RcvRange& r = seq.ranges[ri];
-    double range = r.range_m;
+    RcvRange r = seq.ranges[ri];
     if (!r.valid) {  // a negative recorded range: a gap, whatever the source
       ++st.invalid_ranges;
       continue;
     }
+    for (const UwbInjectedBias& inj : o.inject) {  // test cases: one anchor biased
+      if (inj.anchor != r.anchor) continue;
+      const double f = t_span > 0.0 ? (r.t_s - t_first) / t_span : 0.0;
+      r.range_m += inj.start_m + (inj.end_m - inj.start_m) * f;
+    }
+    double range = r.range_m;
     if (o.source && !o.source(r, range)) {
       ++st.source_gaps;
       continue;

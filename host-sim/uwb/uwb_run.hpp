@@ -25,6 +25,21 @@ enum class UwbBiasMode {
 /// Returns false when the exchange produced no range (a gap, not a stale value).
 using UwbRangeSourceFn = std::function<bool(const RcvRange& in, double& range_out_m)>;
 
+/// A range bias injected into one anchor's recorded ranges (a test case for the failure mode of an
+/// anchor biased for minutes): start_m at the sequence's first range, growing linearly to end_m at
+/// its last (end_m = start_m: constant). Added before the range source, so the filter and the
+/// truth error see it; the reported bias of the anchor is unchanged.
+struct UwbInjectedBias {
+  int anchor = 0;  ///< 0-based
+  double start_m = 0.0;
+  double end_m = 0.0;
+};
+
+/// Parses "ANCHOR:METRES[:METRES_AT_END]" (ANCHOR 1-based, 1..n_anchors; metres strict decimal in
+/// [-5, 5]). False, with `why`, on anything else.
+bool parse_injected_bias(const std::string& text, int n_anchors, UwbInjectedBias& out,
+                         std::string& why);
+
 struct UwbRunOptions {
   UwbFilterKind filter = UwbFilterKind::kRobust;
   /// Default: one bias for all anchors, 0.25 m (the best of 0.20-0.28 on sequence 1; the 15 s
@@ -45,6 +60,8 @@ struct UwbRunOptions {
   /// true range error averaged over a centred window of this length [s], before the filter. Shows
   /// how fast the range error would have to be tracked to reach a given accuracy. 0 = off.
   double oracle_bias_window_s = 0.0;
+  /// Biases injected into the recorded ranges (test cases; empty = the data as recorded).
+  std::vector<UwbInjectedBias> inject;
   kernels::UwbPaperParams<double> paper{};
   /// The reference is interpolated only between poses at most this far apart [s].
   double ref_max_gap_s = 0.05;
