@@ -119,6 +119,14 @@ void print_stats(const UwbRunStats& s) {
     std::printf(", max |source - recorded| %.4f m", s.source_max_diff_m);
   }
   std::printf("; (re)initialisations %d, reflections %d\n", s.initialisations, s.reflections);
+  if (!s.hyp_share.empty()) {
+    std::printf("  anchor check: most probable hypothesis (share of ranges) none %.2f",
+                s.hyp_share[0]);
+    for (size_t j = 1; j < s.hyp_share.size(); ++j) {
+      std::printf(", anchor %zu %.2f (bias %+.3f m)", j, s.hyp_share[j], s.hyp_bias_m[j]);
+    }
+    std::printf("\n");
+  }
   std::printf("  ranges > 1 m off: %d, used at full weight %d, used down-weighted %d\n", s.off_1m,
               s.off_1m_full_weight, s.off_1m_used - s.off_1m_full_weight);
   std::printf(
@@ -156,7 +164,8 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
       "--filter",    "--source",     "--bias",       "--motion",      "--bias-states",
       "--range-sigma", "--acc-psd",  "--pos-psd",    "--gate",        "--huber",
       "--calib-s",   "--height-sigma", "--bias-sigma", "--bias-tau",  "--pw-db",
-      "--pw-ref",    "--pw-max"};
+      "--pw-ref",    "--pw-max",     "--anchor-check", "--check-sigma", "--check-tau",
+      "--check-memory", "--check-penalty"};
   bool known = false;
   for (const char* k : kValued) known = known || a == k;
   if (!known) return 0;
@@ -197,6 +206,13 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
       std::fprintf(stderr, "%s: unknown motion model '%s' (cv, rw)\n", cmd, v.c_str());
       return 2;
     }
+  } else if (a == "--anchor-check") {
+    if (v == "on" || v == "off") {
+      opt.anchor_check = v == "on";
+    } else {
+      std::fprintf(stderr, "%s: --anchor-check: '%s' is not on or off\n", cmd, v.c_str());
+      return 2;
+    }
   } else if (a == "--bias") {
     if (v == "calib") {
       opt.bias = UwbBiasMode::kCalibrate;
@@ -231,6 +247,10 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
     if (a == "--pw-db") opt.rx_power_sigma.db_per_sigma = x;
     if (a == "--pw-ref") opt.rx_power_sigma.ref_dbm = x;
     if (a == "--pw-max") opt.rx_power_sigma.max_scale = x;
+    if (a == "--check-sigma") opt.check.bias_sigma_m = x;
+    if (a == "--check-tau") opt.check.bias_tau_s = x;
+    if (a == "--check-memory") opt.check.memory_s = x;
+    if (a == "--check-penalty") opt.check.hypothesis_penalty = x;
   }
   return 1;
 }

@@ -173,9 +173,16 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
   }
 
   kernels::UwbRobustEkf<double> robust(o.robust);
+  kernels::UwbAnchorCheckEkf<double> bank(o.robust, o.check);
   kernels::UwbPaperEkf<double> paper(o.paper);
   robust.set_anchors(anchors.data(), n);
-  if (o.start_hint) robust.start_at(seq.ranges.front().p_ref_m);
+  bank.set_anchors(anchors.data(), n);
+  if (o.start_hint) {
+    robust.start_at(seq.ranges.front().p_ref_m);
+    bank.start_at(seq.ranges.front().p_ref_m);
+  }
+  std::vector<int> best_count(static_cast<size_t>(n + 1), 0);
+  int best_total = 0;
   paper.set_anchors(anchors.data(), n);
   bool paper_init = false;
   std::vector<double> round_range(static_cast<size_t>(n), 0.0);
@@ -213,10 +220,18 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
       const double dt = std::max(0.0, r.t_s - t_prev);
       t_prev = r.t_s;
       const double scale = kernels::uwb_sigma_scale_from_rx_power(r.rx_power_dbm, o.rx_power_sigma);
-      const ScalarUpdateDiag<double> d = robust.step(dt, r.anchor, range, scale);
+      const ScalarUpdateDiag<double> d = o.anchor_check
+                                             ? bank.step(dt, r.anchor, range, scale)
+                                             : robust.step(dt, r.anchor, range, scale);
       count(d, truth_err, st);
       res.diag.push_back({r.t_s, r.anchor, range, truth_err, d});
-      if (d.status == UpdateStatus::kApplied) res.rows.push_back({r.t_s, robust.position()});
+      if (o.anchor_check && r.t_s > st.eval_from_s) {
+        ++best_count[static_cast<size_t>(bank.best())];
+        ++best_total;
+      }
+      if (d.status == UpdateStatus::kApplied) {
+        res.rows.push_back({r.t_s, o.anchor_check ? bank.position() : robust.position()});
+      }
       continue;
     }
     // The paper's filter: one round = a fresh range from every anchor, updated together.
@@ -258,8 +273,17 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
     res.rows.push_back({r.t_s, paper.state().p_nav_m});
   }
   if (o.filter == UwbFilterKind::kRobust) {
-    st.initialisations = robust.state().initialisations;
-    st.reflections = robust.state().reflections;
+    const kernels::UwbRobustEkf<double>& f = o.anchor_check ? bank.filter(0) : robust;
+    st.initialisations = f.state().initialisations;
+    st.reflections = f.state().reflections;
+  }
+  if (o.filter == UwbFilterKind::kRobust && o.anchor_check) {
+    for (int j = 0; j <= n; ++j) {
+      st.hyp_share.push_back(best_total > 0 ? double(best_count[static_cast<size_t>(j)]) /
+                                                  best_total
+                                            : 0.0);
+      st.hyp_bias_m.push_back(j == 0 ? 0.0 : bank.filter(j).bias_deviation_m(j - 1));
+    }
   }
   evaluate(seq, o, res);
   return res;

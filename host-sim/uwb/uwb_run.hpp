@@ -52,6 +52,10 @@ struct UwbRunOptions {
   /// near-coplanar / collinear anchors.
   bool start_hint = true;
   kernels::UwbRobustParams<double> robust{};
+  /// Robust filter: the biased-anchor check (kernels::UwbAnchorCheckEkf, a bank of one-anchor
+  /// bias hypotheses around the robust filter); false: the robust filter alone.
+  bool anchor_check = true;
+  kernels::UwbAnchorCheckParams<double> check{};
   /// Robust filter: range sigma scaled by the RX power of the range (the DW1000's estimate that
   /// came with it, the file's Rxpower column): sigma x clamp(1 + (-70 dBm - P) / 8 dB, 0.7, 3).
   /// 8 dB: the best of 4-32 on sequence 1 (flat from 6 to 12); ref and clamps not tuned.
@@ -96,6 +100,10 @@ struct UwbRunStats {
   int superseded = 0;  ///< paper: replaced by a newer range of the anchor before the round
   int initialisations = 0;
   int reflections = 0;         ///< robust: mirrored back into the height band
+  /// Anchor check: per hypothesis (0 = none, i = anchor i biased) the share of the ranges after
+  /// the calibration segment at which it was the most probable, and its final bias estimate [m].
+  std::vector<double> hyp_share;
+  std::vector<double> hyp_bias_m;
   int off_1m = 0;              ///< ranges more than 1 m off the truth (after bias)
   int off_1m_full_weight = 0;  ///< ... of these, used at full weight
   int off_1m_used = 0;         ///< ... of these, used at all (down-weighted)

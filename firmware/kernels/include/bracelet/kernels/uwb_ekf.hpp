@@ -150,6 +150,7 @@ enum class UwbBiasStates : std::uint8_t {
   kNone,       ///< the calibration biases as given
   kCommon,     ///< one deviation shared by every link (the tag's own antenna delay drifting)
   kPerAnchor,  ///< one per anchor; only the zero-mean prior makes them observable (see below)
+  kOneAnchor,  ///< one, for anchor bias_anchor only (a hypothesis of UwbAnchorCheckEkf)
 };
 
 enum class UwbMotionModel : std::uint8_t {
@@ -216,6 +217,8 @@ struct UwbRobustParams {
   /// stays at sigma^2.
   T bias_sigma_m = T(0.1);
   T bias_tau_s = T(5);
+  /// kOneAnchor: the anchor (0-based) that carries the bias state.
+  int bias_anchor = 0;
   /// Multilateration and the plausible-side / height band rules (see uwb_multilateration.hpp).
   UwbMultilatParams<T> multilat{};
 };
@@ -314,7 +317,7 @@ class UwbRobustEkf {
     RowN<T, kN> h = RowN<T, kN>::Zero();
     h.template head<3>() = m.H_range_p;
     T predicted = m.range_m;
-    if (bias_states()) {
+    if (anchor_has_bias(k)) {
       const int j = bias_index(k);
       h(j) = T(1);  // z = |p - a| + b_calib + db
       predicted += state_.x(j);
@@ -416,14 +419,21 @@ class UwbRobustEkf {
   /// How many bias states are in use (0, 1 or the number of anchors).
   int bias_count() const {
     if (!bias_states()) return 0;
-    return params_.bias_states == UwbBiasStates::kCommon ? 1 : n_anchors_;
+    return params_.bias_states == UwbBiasStates::kPerAnchor ? n_anchors_ : 1;
   }
-  /// The state index of anchor k's bias deviation.
-  int bias_index(int k) const { return params_.bias_states == UwbBiasStates::kCommon ? 6 : 6 + k; }
+  /// Whether anchor k's range carries a bias state.
+  bool anchor_has_bias(int k) const {
+    return bias_states() &&
+           (params_.bias_states != UwbBiasStates::kOneAnchor || k == params_.bias_anchor);
+  }
+  /// The state index of anchor k's bias deviation (when anchor_has_bias(k)).
+  int bias_index(int k) const {
+    return params_.bias_states == UwbBiasStates::kPerAnchor ? 6 + k : 6;
+  }
   Vec3<T> position() const { return state_.x.template head<3>(); }
   Vec3<T> velocity() const { return state_.x.template segment<3>(3); }
   /// Anchor k's current bias deviation from its calibration value [m] (0 without bias states).
-  T bias_deviation_m(int k) const { return bias_states() ? state_.x(bias_index(k)) : T(0); }
+  T bias_deviation_m(int k) const { return anchor_has_bias(k) ? state_.x(bias_index(k)) : T(0); }
   bool initialised() const { return state_.initialised; }
   const State& state() const { return state_; }
   State& state() { return state_; }
@@ -577,6 +587,182 @@ class UwbRobustEkf {
   Vec3<T> plane_normal_ = Vec3<T>(T(0), T(0), T(1));
   bool coplanar_ = false;
   bool collinear_ = false;
+};
+
+// ---- The biased-anchor check: a bank of one-anchor bias hypotheses
+// ---------------------------------------------------------------------------------------------
+//
+// One anchor biased for minutes (a wrong antenna delay, a persistent reflection, a moved anchor)
+// shifts the whole track by an offset. With four anchors and three position states one round has
+// a single redundant range, and its residual looks the same whichever anchor is biased: with n the
+// unit parity vector of the 4 x 3 range Jacobian (n^T H = 0), a bias b on anchor i leaves the
+// least-squares residual n n_i b, so one round cannot tell the anchors apart. As the tag moves, n
+// turns, and only the right hypothesis explains minutes of residuals with one slowly varying
+// constant. UwbAnchorCheckEkf tests that as a generalised likelihood ratio over a bank of robust
+// filters: H0, the robust filter as configured, and H_i (i = 1..n), the same filter with one bias
+// state on anchor i only (UwbBiasStates::kOneAnchor: Gauss-Markov, sigma bias_sigma_m, tau
+// bias_tau_s, zero-mean prior). Every filter takes every range; each accumulates the robust
+// log-likelihood of its own innovations, l = -(rho(|y| / sqrt(S)) + ln S) / 2, rho the Huber loss
+// at huber_k (a gated-out range counts as rho at the gate), with an exponential memory of
+// memory_s. The output is the mean of the filters' positions weighted by exp(L_j) and the prior
+// odds exp(-hypothesis_penalty) of each H_i against H0; ln S is the Occam factor of the extra state
+// while its bias is uncertain. Where the bias is not observable (a static tag, collinear anchors)
+// H_i's bias stays near its prior, its S on anchor i is larger, and H0 keeps the weight; a biased
+// anchor moves the weight to its hypothesis, which estimates the bias and weights that anchor's
+// ranges by how uncertain its bias still is (var S_i = h P h^T + R includes the bias variance).
+// Pure, no heap; float and double (ln and exp of the likelihoods). Memory: 1 + n robust filters.
+
+template <typename T>
+struct UwbAnchorCheckParams {
+  /// Steady-state sigma [m] and correlation time [s] of the one-anchor bias state of H_i: the
+  /// injected faults are 0.3-0.6 m for whole sequences; tau long enough for a constant, short
+  /// enough for a drift of 0.6 m in 5 min (q = 2 sigma^2 / tau = 1.7e-3 m^2/s).
+  T bias_sigma_m = T(0.4);
+  T bias_tau_s = T(200);
+  /// Memory of the log-likelihood sums [s] (forgetting factor 1 - dt / memory_s per range).
+  T memory_s = T(60);
+  /// Prior odds of each H_i against H0: exp(-hypothesis_penalty) [nats].
+  T hypothesis_penalty = T(3);
+};
+
+template <typename T>
+class UwbAnchorCheckEkf {
+ public:
+  using Filter = UwbRobustEkf<T>;
+  static constexpr int kMaxHypotheses = 1 + kUwbMaxAnchors;
+
+  UwbAnchorCheckEkf(const UwbRobustParams<T>& base, const UwbAnchorCheckParams<T>& check)
+      : check_(check) {
+    for (int j = 0; j < kMaxHypotheses; ++j) {
+      UwbRobustParams<T> p = base;
+      if (j > 0) {
+        p.bias_states = UwbBiasStates::kOneAnchor;
+        p.bias_anchor = j - 1;
+        p.bias_sigma_m = check.bias_sigma_m;
+        p.bias_tau_s = check.bias_tau_s;
+      }
+      filters_[j] = Filter(p);
+    }
+  }
+
+  bool set_anchors(const UwbAnchor<T>* anchors, int n) {
+    if (n < 3 || n > kUwbMaxAnchors) return false;
+    for (int j = 0; j <= n; ++j) filters_[j].set_anchors(anchors, n);
+    n_hyp_ = 1 + n;
+    clear_scores();
+    return true;
+  }
+  void start_at(const Vec3<T>& p_nav_m) {
+    for (int j = 0; j < n_hyp_; ++j) filters_[j].start_at(p_nav_m);
+    clear_scores();
+  }
+  void reset() {
+    for (int j = 0; j < n_hyp_; ++j) filters_[j].reset();
+    clear_scores();
+  }
+
+  /// One range into every hypothesis (UwbRobustEkf::step), then the likelihoods and weights.
+  /// Returns the diagnostics of the most probable hypothesis.
+  ScalarUpdateDiag<T> step(T dt_s, int k, T range_m, T sigma_scale = T(1)) {
+    ScalarUpdateDiag<T> d[kMaxHypotheses];
+    T ell[kMaxHypotheses];
+    bool scored[kMaxHypotheses] = {};
+    T worst(0);
+    bool any = false;
+    for (int j = 0; j < n_hyp_; ++j) {
+      d[j] = filters_[j].step(dt_s, k, range_m, sigma_scale);
+      if (d[j].status == UpdateStatus::kApplied || d[j].status == UpdateStatus::kRejectedGate) {
+        if (!(d[j].innovation_var > T(0)) || !is_finite(d[j].innovation)) continue;
+        ell[j] = log_likelihood(d[j], filters_[j].params());
+        scored[j] = true;
+        if (!any || ell[j] < worst) worst = ell[j];
+        any = true;
+      }
+    }
+    if (!any || !is_finite(dt_s) || dt_s < T(0)) return d[best_];
+    T decay = T(1) - dt_s / check_.memory_s;
+    if (!(decay > T(0))) decay = T(0);
+    for (int j = 0; j < n_hyp_; ++j) {
+      // A filter that could not score this range (not initialised) scores as the worst one.
+      score_[j] = score_[j] * decay + (scored[j] ? ell[j] : worst);
+    }
+    update_weights();
+    return d[best_];
+  }
+
+  /// The likelihood-weighted position of the initialised hypotheses.
+  Vec3<T> position() const {
+    Vec3<T> p = Vec3<T>::Zero();
+    T wsum(0);
+    for (int j = 0; j < n_hyp_; ++j) {
+      if (!filters_[j].initialised()) continue;
+      p += filters_[j].position() * weight_[j];
+      wsum += weight_[j];
+    }
+    if (!(wsum > T(0))) return filters_[best_].position();
+    return p / wsum;
+  }
+  bool initialised() const {
+    for (int j = 0; j < n_hyp_; ++j) {
+      if (filters_[j].initialised()) return true;
+    }
+    return false;
+  }
+  /// Hypotheses: 0 = no bias state, i = anchor i - 1 biased.
+  int hypotheses() const { return n_hyp_; }
+  int best() const { return best_; }
+  T weight(int j) const { return weight_[j]; }
+  T log_likelihood_sum(int j) const { return score_[j]; }
+  const Filter& filter(int j) const { return filters_[j]; }
+  const UwbAnchorCheckParams<T>& check_params() const { return check_; }
+
+  /// The robust log-likelihood of one innovation (see the comment above the class).
+  static T log_likelihood(const ScalarUpdateDiag<T>& d, const UwbRobustParams<T>& p) {
+    using std::abs;
+    using std::log;
+    const T sd = sqrt_of(d.innovation_var);
+    T e = abs(d.innovation) / sd;
+    const T e_gate = sqrt_of(p.gate_chi2);
+    if (d.status == UpdateStatus::kRejectedGate || e > e_gate) e = e_gate;
+    const T kh = p.huber_k;
+    const T rho = e <= kh ? e * e : T(2) * kh * e - kh * kh;
+    return -T(0.5) * (rho + log(d.innovation_var));
+  }
+
+ private:
+  void clear_scores() {
+    for (int j = 0; j < kMaxHypotheses; ++j) {
+      score_[j] = T(0);
+      weight_[j] = j == 0 ? T(1) : T(0);
+    }
+    best_ = 0;
+  }
+
+  void update_weights() {
+    using std::exp;
+    T top(0);
+    for (int j = 0; j < n_hyp_; ++j) {
+      const T v = score_[j] - (j == 0 ? T(0) : check_.hypothesis_penalty);
+      if (j == 0 || v > top) {
+        top = v;
+        best_ = j;
+      }
+    }
+    T sum(0);
+    for (int j = 0; j < n_hyp_; ++j) {
+      const T v = score_[j] - (j == 0 ? T(0) : check_.hypothesis_penalty) - top;
+      weight_[j] = exp(v);
+      sum += weight_[j];
+    }
+    for (int j = 0; j < n_hyp_; ++j) weight_[j] /= sum;
+  }
+
+  UwbAnchorCheckParams<T> check_;
+  Filter filters_[kMaxHypotheses];
+  T score_[kMaxHypotheses] = {};
+  T weight_[kMaxHypotheses] = {};
+  int n_hyp_ = 1;
+  int best_ = 0;
 };
 
 }  // namespace bracelet::kernels
