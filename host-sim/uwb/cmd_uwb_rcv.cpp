@@ -165,7 +165,7 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
       "--range-sigma", "--acc-psd",  "--pos-psd",    "--gate",        "--huber",
       "--calib-s",   "--height-sigma", "--bias-sigma", "--bias-tau",  "--pw-db",
       "--pw-ref",    "--pw-max",     "--anchor-check", "--check-sigma", "--check-tau",
-      "--check-memory", "--check-penalty"};
+      "--check-memory", "--check-penalty", "--check-force"};
   bool known = false;
   for (const char* k : kValued) known = known || a == k;
   if (!known) return 0;
@@ -230,9 +230,11 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
     }
   } else {
     double x = 0;
-    if (!parse_number(v.c_str(), x) || !(std::abs(x) < 1e3) || (x < 0.0 && a != "--pw-ref")) {
-      std::fprintf(stderr, "%s: %s: '%s' is not a number in [0, 1000)\n", cmd, a.c_str(),
-                   v.c_str());
+    // Times constants of the anchor check may be long (a bias constant for a whole sequence).
+    const double top = a == "--check-tau" || a == "--check-memory" ? 1e5 : 1e3;
+    if (!parse_number(v.c_str(), x) || !(std::abs(x) < top) || (x < 0.0 && a != "--pw-ref")) {
+      std::fprintf(stderr, "%s: %s: '%s' is not a number in [0, %g)\n", cmd, a.c_str(), v.c_str(),
+                   top);
       return 2;
     }
     if (a == "--range-sigma") opt.robust.range_sigma_m = x;
@@ -251,6 +253,7 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
     if (a == "--check-tau") opt.check.bias_tau_s = x;
     if (a == "--check-memory") opt.check.memory_s = x;
     if (a == "--check-penalty") opt.check.hypothesis_penalty = x;
+    if (a == "--check-force") opt.check_force_hypothesis = static_cast<int>(x);
   }
   return 1;
 }
@@ -476,6 +479,8 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
     };
     std::vector<Variant> variants;
     variants.push_back({"robust", base});
+    variants.push_back({"no-check", base});
+    variants.back().opt.anchor_check = false;  // the robust filter alone, as before
     variants.push_back({"rob-flat", base});
     variants.back().opt.rx_power_sigma.db_per_sigma = 0.0;  // one sigma for every range
     variants.push_back({"rob-cal", base});

@@ -230,7 +230,10 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
         ++best_total;
       }
       if (d.status == UpdateStatus::kApplied) {
-        res.rows.push_back({r.t_s, o.anchor_check ? bank.position() : robust.position()});
+        const int fj = o.check_force_hypothesis;
+        res.rows.push_back({r.t_s, !o.anchor_check ? robust.position()
+                                   : fj >= 0 && fj <= n ? bank.filter(fj).position()
+                                                        : bank.position()});
       }
       continue;
     }

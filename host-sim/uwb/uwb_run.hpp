@@ -56,6 +56,9 @@ struct UwbRunOptions {
   /// bias hypotheses around the robust filter); false: the robust filter alone.
   bool anchor_check = true;
   kernels::UwbAnchorCheckParams<double> check{};
+  /// ANALYSIS ONLY: >= 0 outputs hypothesis J's filter of the anchor check (0 = no bias state,
+  /// i = anchor i's bias state) instead of the weighted mean. -1 = off.
+  int check_force_hypothesis = -1;
   /// Robust filter: range sigma scaled by the RX power of the range (the DW1000's estimate that
   /// came with it, the file's Rxpower column): sigma x clamp(1 + (-70 dBm - P) / 8 dB, 0.7, 3).
   /// 8 dB: the best of 4-32 on sequence 1 (flat from 6 to 12); ref and clamps not tuned.
