@@ -308,26 +308,18 @@ class UwbRobustEkf {
       return d;
     }
 
-    const UwbRangePrediction<T> m = predict_range(
-        position(), anchors_[k], params_.range_sigma_m * sigma_scale, params_.min_distance_m);
-    if (!m.valid) {
+    RowN<T, kN> h;
+    T predicted(0), variance(0);
+    if (!range_model(state_.x, k, sigma_scale, h, predicted, variance)) {
       d.status = UpdateStatus::kInvalidModel;
       return d;
-    }
-    RowN<T, kN> h = RowN<T, kN>::Zero();
-    h.template head<3>() = m.H_range_p;
-    T predicted = m.range_m;
-    if (anchor_has_bias(k)) {
-      const int j = bias_index(k);
-      h(j) = T(1);  // z = |p - a| + b_calib + db
-      predicted += state_.x(j);
     }
     const T y = range_m - predicted;
     // P h^T once, for the gate and the update (rank1_update: the Joseph form with the optimal
     // gain, exactly symmetric, O(N^2) instead of joseph_update's O(N^3)).
     const VecN<T, kN> ph = state_.P * h.transpose();
     const T hph = h.dot(ph.transpose());
-    const T s = hph + m.variance_m2;
+    const T s = hph + variance;
     gate_and_weight(y, s, params_.gate_chi2, params_.huber_k, params_.max_innovation_m, d);
     if (d.rejected) {
       if (++state_.consecutive_rejections >= params_.reinit_after_rejections) {
@@ -339,7 +331,7 @@ class UwbRobustEkf {
       return d;
     }
     state_.rejections_in_row[k] = 0;
-    d.status = rank1_update<T, kN>(state_.x, state_.P, ph, hph + m.variance_m2 / d.weight, y);
+    d.status = rank1_update<T, kN>(state_.x, state_.P, ph, hph + variance / d.weight, y);
     d.rejected = d.status != UpdateStatus::kApplied;
     if (!d.rejected) {
       state_.consecutive_rejections = 0;
@@ -348,6 +340,28 @@ class UwbRobustEkf {
       apply_height_band();
     }
     return d;
+  }
+
+  /// The range model of anchor k at state x: predicted = |p - a_k| + b_calib,k (+ db, when
+  /// anchor k carries a bias state), its 1 x N Jacobian h (unit line of sight in p, 1 in that
+  /// bias state, 0 elsewhere) and the range variance (range_sigma_m sigma_scale)^2. False where
+  /// the model is invalid (the tag at the anchor).
+  bool range_model(const VecN<T, kN>& x, int k, T sigma_scale, RowN<T, kN>& h, T& predicted,
+                   T& variance) const {
+    const Vec3<T> p = x.template head<3>();
+    const UwbRangePrediction<T> m = predict_range(
+        p, anchors_[k], params_.range_sigma_m * sigma_scale, params_.min_distance_m);
+    if (!m.valid) return false;
+    h = RowN<T, kN>::Zero();
+    h.template head<3>() = m.H_range_p;
+    predicted = m.range_m;
+    if (anchor_has_bias(k)) {
+      const int j = bias_index(k);
+      h(j) = T(1);  // z = |p - a| + b_calib + db
+      predicted += x(j);
+    }
+    variance = m.variance_m2;
+    return true;
   }
 
   /// Time update by dt_s (CV: F = [I dt I; 0 I], white-noise acceleration; RW: P_pp += q dt;
