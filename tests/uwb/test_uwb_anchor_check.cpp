@@ -2,6 +2,7 @@
 // the whole run, on simulated ranges (a static and a moving tag) and on the real rcv_uwb
 // sequences with the bias injected (skipped when the data is absent). The bounds are the
 // measured values with a margin (the measured numbers are in the comments).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -154,22 +155,23 @@ TEST(UwbAnchorCheck, OneAnchorBiasJacobianMatchesFiniteDifferences) {
 
 // Moving tag (a 1.2 m circle in 21 s), anchor 2 + 0.4 m for 180 s: the motion turns the parity
 // direction and the check finds the anchor, estimates its bias and keeps the track. Measured:
-// 0.062 m horizontal (the robust filter alone 0.325 m: with 5 cm sigma it rejects anchor 2 and
-// re-initialises 58 times), H2 most probable on every range after 60 s, bias 0.435 m.
+// 0.118 m horizontal (the robust filter alone 0.325 m: with 5 cm sigma it rejects anchor 2 and
+// re-initialises 58 times), H2 most probable on every range after 60 s, bias 0.445 m. (With the
+// bias tau at 3000 s instead of 1000 s: 0.062 m; the real data chose 1000 s, see the README.)
 TEST(UwbAnchorCheck, FindsAnAnchorBiasedByFortyCentimetresOnAMovingTag) {
   const CheckRun r = run_check(circle, 1, 0.4, 180, 60, 3);
   EXPECT_EQ(r.best, 2);
   EXPECT_GT(r.best_share, 0.95);
   EXPECT_NEAR(r.bias_est, 0.4, 0.06);
-  EXPECT_LT(r.rms_h_check, 0.075);
-  EXPECT_LT(r.rms_h_check, 0.3 * r.rms_h_plain);
+  EXPECT_LT(r.rms_h_check, 0.13);
+  EXPECT_LT(r.rms_h_check, 0.4 * r.rms_h_plain);
 }
 
 // Static tag, anchor 2 + 0.4 m: one geometry, four ranges, and each H_i has four unknowns, so every
 // H_i fits the ranges exactly (n n_i b is the same direction whichever anchor); only the zero-mean
 // prior of the bias tells them apart (it favours the smallest bias that explains the ranges, here
 // the right anchor's: not guaranteed in general). H0 cannot fit and re-initialises. Measured:
-// 0.081 m horizontal against 0.284 m for the robust filter alone.
+// 0.077 m horizontal against 0.284 m for the robust filter alone.
 TEST(UwbAnchorCheck, StaticTagWithABiasedAnchor) {
   const CheckRun r = run_check(still, 1, 0.4, 120, 30, 4);
   EXPECT_LT(r.rms_h_check, 0.1);
@@ -178,16 +180,52 @@ TEST(UwbAnchorCheck, StaticTagWithABiasedAnchor) {
 
 // No biased anchor. In this simulation the bias hypotheses take the weight from H0 (their slow
 // bias state also absorbs some of the constant-velocity model's error on the circle) and the
-// track is better, not worse: measured 0.057 m against 0.070 m for the robust filter alone.
+// track is better, not worse: measured 0.061 m against 0.070 m for the robust filter alone.
 // (On the real clean sequences H0 keeps the weight on every range: host-sim/uwb/README.md.)
 TEST(UwbAnchorCheck, CleanRangesNotWorseThanWithoutTheCheck) {
   const CheckRun r = run_check(circle, 1, 0.0, 120, 30, 5);
   EXPECT_LT(r.rms_h_check, r.rms_h_plain + 0.002);
-  EXPECT_LT(r.rms_h_check, 0.065);
+  EXPECT_LT(r.rms_h_check, 0.07);
+}
+
+// The bank is templated on the scalar: in float it follows double within a centimetre on the
+// moving case with a biased anchor (the same ranges into both).
+TEST(UwbAnchorCheck, FloatFollowsDouble) {
+  bk::UwbAnchor<double> ad[4];
+  bk::UwbAnchor<float> af[4];
+  for (int i = 0; i < 4; ++i) {
+    ad[i].p_nav_m = kAnchors[i];
+    ad[i].range_bias_m = kCalibBias;
+    af[i].p_nav_m = kAnchors[i].cast<float>();
+    af[i].range_bias_m = float(kCalibBias);
+  }
+  bk::UwbRobustParams<float> pf;
+  pf.range_sigma_m = 0.05f;
+  bk::UwbAnchorCheckEkf<double> d(sim_params(), bk::UwbAnchorCheckParams<double>{});
+  bk::UwbAnchorCheckEkf<float> f(pf, bk::UwbAnchorCheckParams<float>{});
+  ASSERT_TRUE(d.set_anchors(ad, 4));
+  ASSERT_TRUE(f.set_anchors(af, 4));
+  d.start_at(circle(0));
+  f.start_at(circle(0).cast<float>());
+  std::mt19937 rng(6);
+  std::normal_distribution<double> noise(0, 0.05);
+  double prev = 0, worst = 0;
+  int k = 0;
+  for (double t = 0; t < 120; t += 0.04, ++k) {
+    const int an = k % 4;
+    const double r = (circle(t) - kAnchors[an]).norm() + kCalibBias + noise(rng) +
+                     (an == 2 ? 0.4 : 0.0);
+    d.step(t - prev, an, r);
+    f.step(float(t - prev), an, float(r));
+    prev = t;
+    if (t > 30) worst = std::max(worst, (d.position() - f.position().cast<double>()).norm());
+  }
+  EXPECT_EQ(f.best(), d.best());
+  EXPECT_LT(worst, 0.01);
 }
 
 // The real sequences with anchor 2 (and 4) + 0.4 m injected for the whole sequence (direct
-// source). Measured: check 0.196 / 0.215, 0.116 / 0.115, 0.129 / 0.129 m on sequences 1-3
+// source). Measured: check 0.195 / 0.223, 0.116 / 0.116, 0.129 / 0.129 m on sequences 1-3
 // (anchor 2 / 4) against 0.430 / 0.459, 0.323 / 0.283, 0.270 / 0.253 m for the filter alone.
 TEST(UwbRcv, AnchorCheckOnInjectedBias) {
   for (int s = 1; s <= 3; ++s) {
