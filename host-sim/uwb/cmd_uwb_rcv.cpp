@@ -47,13 +47,30 @@ const char kUwbRcvHelp[] =
     "  --pw-db DB, --pw-ref DBM, --pw-max X: range sigma x clamp(1 + (ref - Rxpower) / DB,\n"
     "            0.7, X) (defaults 8 dB, -70 dBm, 3; --pw-db 0: one sigma for all ranges)\n"
     "  --diag    per-range diagnostics: t_s,anchor,range_m,truth_err_m,innovation_m,S_m2,\n"
-    "            test_ratio,weight,status\n";
+    "            test_ratio,weight,status\n"
+    "  --anchor-check on|off  the biased-anchor check around the robust filter (default on: a\n"
+    "            bank of the filter without and with one bias state per anchor, weighted by\n"
+    "            their likelihoods; README \"One anchor biased for minutes\"); prints which\n"
+    "            hypothesis was most probable and each one's bias\n"
+    "  --check-sigma M, --check-tau S, --check-memory S, --check-penalty NATS: its settings\n"
+    "            (defaults 0.5 m, 1000 s, 120 s, 3); --check-force J (analysis): output\n"
+    "            hypothesis J alone (0 = no bias state, K = anchor K's)\n"
+    "  --inject-bias ANCHOR:METRES[:METRES_AT_END]  TEST CASE: adds METRES to anchor ANCHOR's\n"
+    "            (1-based) recorded ranges, growing linearly to METRES_AT_END at the last range\n"
+    "            (constant without it); metres in [-5, 5]; may be repeated\n";
 
 const char kEvalHelp[] =
-    "usage: host-sim eval-uwb-rcv [DATADIR] [--source direct|ds-twr] [--limit]\n"
+    "usage: host-sim eval-uwb-rcv [DATADIR] [--source direct|ds-twr] [--limit] [--inject-suite]\n"
+    "                             [--inject-bias ANCHOR:METRES[:METRES_AT_END]] [uwb-rcv options]\n"
     "\n"
     "Runs the robust and the paper filter on DATADIR/sequence1..3 (default:\n"
-    "../shared/data/rcv_uwb) with one set of settings and prints their numbers side by side.\n"
+    "../shared/data/rcv_uwb) with one set of settings and prints their numbers side by side\n"
+    "(no-check: the robust filter without the biased-anchor check). The filter options of\n"
+    "uwb-rcv (--bias, --anchor-check, --check-*, --range-sigma, ...) apply to every run.\n"
+    "  --inject-bias  as uwb-rcv's, into every sequence (test case)\n"
+    "  --inject-suite the robust filter on every sequence clean and with each anchor's ranges\n"
+    "           + 0.3 m, + 0.6 m, - 0.4 m and drifting 0 -> + 0.6 m (16 cases per sequence);\n"
+    "           horizontal RMSE per case, mean and worst per sequence\n"
     "  --limit  also the accuracy limit analysis (an oracle, uses the reference): the robust\n"
     "           filter with every range corrected by its anchor's true error averaged over a\n"
     "           centred window of 1, 2, 4, 8 s (orac-Ns rows)\n";
@@ -161,10 +178,10 @@ bool parse_source(const std::string& v, UwbRunOptions& opt) {
 int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptions& opt) {
   const std::string a = argv[i];
   static const char* const kValued[] = {
-      "--filter",    "--source",     "--bias",       "--motion",      "--bias-states",
-      "--range-sigma", "--acc-psd",  "--pos-psd",    "--gate",        "--huber",
-      "--calib-s",   "--height-sigma", "--bias-sigma", "--bias-tau",  "--pw-db",
-      "--pw-ref",    "--pw-max",     "--anchor-check", "--check-sigma", "--check-tau",
+      "--filter",       "--source",        "--bias",         "--motion",      "--bias-states",
+      "--range-sigma",  "--acc-psd",       "--pos-psd",      "--gate",        "--huber",
+      "--calib-s",      "--height-sigma",  "--bias-sigma",   "--bias-tau",    "--pw-db",
+      "--pw-ref",       "--pw-max",        "--anchor-check", "--check-sigma", "--check-tau",
       "--check-memory", "--check-penalty", "--check-force"};
   bool known = false;
   for (const char* k : kValued) known = known || a == k;
@@ -193,8 +210,7 @@ int parse_run_option(const char* cmd, int argc, char** argv, int& i, UwbRunOptio
     } else if (v == "anchor") {
       opt.robust.bias_states = kernels::UwbBiasStates::kPerAnchor;
     } else {
-      std::fprintf(stderr, "%s: unknown bias states '%s' (none, common, anchor)\n", cmd,
-                   v.c_str());
+      std::fprintf(stderr, "%s: unknown bias states '%s' (none, common, anchor)\n", cmd, v.c_str());
       return 2;
     }
   } else if (a == "--motion") {
@@ -350,8 +366,8 @@ const InjectCase kInjectCases[] = {
 /// anchor; prints one row per run and a summary per sequence. False on a load failure or a run
 /// without rows.
 bool run_inject_suite(const std::string& data_dir, const UwbRunOptions& base) {
-  std::printf("%-10s %-10s %5s %6s %6s %6s %6s %7s %5s %5s\n", "sequence", "case", "rows", "x",
-              "y", "z", "horiz", "maxhor", "rej", "dwt");
+  std::printf("%-10s %-10s %5s %6s %6s %6s %6s %7s %5s %5s\n", "sequence", "case", "rows", "x", "y",
+              "z", "horiz", "maxhor", "rej", "dwt");
   bool ok = true;
   double sum_all = 0.0, worst_all = 0.0;
   int n_all = 0;
@@ -397,8 +413,8 @@ bool run_inject_suite(const std::string& data_dir, const UwbRunOptions& base) {
     n_all += n;
     worst_all = std::max(worst_all, worst);
   }
-  std::printf("all injected: mean %.3f, worst %.3f (%d cases)\n",
-              n_all > 0 ? sum_all / n_all : 0.0, worst_all, n_all);
+  std::printf("all injected: mean %.3f, worst %.3f (%d cases)\n", n_all > 0 ? sum_all / n_all : 0.0,
+              worst_all, n_all);
   std::printf(
       "Horizontal RMSE in m over the rows after the first 15 s, robust filter. Cases: anchor K's\n"
       "ranges + 0.3 m, + 0.6 m, - 0.4 m for the whole sequence, and a drift from 0 to + 0.6 m.\n");

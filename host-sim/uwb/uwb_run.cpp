@@ -220,9 +220,8 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
       const double dt = std::max(0.0, r.t_s - t_prev);
       t_prev = r.t_s;
       const double scale = kernels::uwb_sigma_scale_from_rx_power(r.rx_power_dbm, o.rx_power_sigma);
-      const ScalarUpdateDiag<double> d = o.anchor_check
-                                             ? bank.step(dt, r.anchor, range, scale)
-                                             : robust.step(dt, r.anchor, range, scale);
+      const ScalarUpdateDiag<double> d = o.anchor_check ? bank.step(dt, r.anchor, range, scale)
+                                                        : robust.step(dt, r.anchor, range, scale);
       count(d, truth_err, st);
       res.diag.push_back({r.t_s, r.anchor, range, truth_err, d});
       if (o.anchor_check && r.t_s > st.eval_from_s) {
@@ -231,7 +230,7 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
       }
       if (d.status == UpdateStatus::kApplied) {
         const int fj = o.check_force_hypothesis;
-        res.rows.push_back({r.t_s, !o.anchor_check ? robust.position()
+        res.rows.push_back({r.t_s, !o.anchor_check      ? robust.position()
                                    : fj >= 0 && fj <= n ? bank.filter(fj).position()
                                                         : bank.position()});
       }
@@ -282,9 +281,8 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
   }
   if (o.filter == UwbFilterKind::kRobust && o.anchor_check) {
     for (int j = 0; j <= n; ++j) {
-      st.hyp_share.push_back(best_total > 0 ? double(best_count[static_cast<size_t>(j)]) /
-                                                  best_total
-                                            : 0.0);
+      st.hyp_share.push_back(
+          best_total > 0 ? double(best_count[static_cast<size_t>(j)]) / best_total : 0.0);
       st.hyp_bias_m.push_back(j == 0 ? 0.0 : bank.filter(j).bias_deviation_m(j - 1));
     }
   }

@@ -102,7 +102,7 @@ struct UwbRunStats {
   int not_initialised = 0;         ///< arrived while the filter waited for initialisation
   int superseded = 0;  ///< paper: replaced by a newer range of the anchor before the round
   int initialisations = 0;
-  int reflections = 0;         ///< robust: mirrored back into the height band
+  int reflections = 0;  ///< robust: mirrored back into the height band
   /// Anchor check: per hypothesis (0 = none, i = anchor i biased) the share of the ranges after
   /// the calibration segment at which it was the most probable, and its final bias estimate [m].
   std::vector<double> hyp_share;

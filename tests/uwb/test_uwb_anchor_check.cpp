@@ -29,7 +29,9 @@ constexpr int kN = bk::kUwbRobustStates;
 Vector3d circle(double t) {
   return Vector3d(1.2 * std::cos(0.3 * t), 1.2 * std::sin(0.3 * t), 0.4 + 0.2 * std::sin(0.2 * t));
 }
-Vector3d still(double) { return Vector3d(0.4, -0.3, 0.5); }
+Vector3d still(double) {
+  return Vector3d(0.4, -0.3, 0.5);
+}
 
 bk::UwbRobustParams<double> sim_params() {
   bk::UwbRobustParams<double> p;
@@ -49,9 +51,9 @@ void set_anchors(bk::UwbRobustEkf<double>& f) {
 
 struct CheckRun {
   double rms_h_check = 0, rms_h_plain = 0;  ///< horizontal RMSE after t_eval_s [m]
-  int best = -1;                             ///< most probable hypothesis at the end
-  double best_share = 0;                     ///< share of ranges after t_eval_s it was the best
-  double bias_est = 0;                       ///< the biased anchor's hypothesis' bias at the end
+  int best = -1;                            ///< most probable hypothesis at the end
+  double best_share = 0;                    ///< share of ranges after t_eval_s it was the best
+  double bias_est = 0;                      ///< the biased anchor's hypothesis' bias at the end
 };
 
 // Ranges every 40 ms cycling through the anchors, noise 5 cm; anchor `biased` + bias_m.
@@ -107,9 +109,10 @@ CheckRun run_check(Vector3d (*traj)(double), int biased, double bias_m, double s
   out.best = check.best();
   out.best_share = double(best_hits) / n;
   out.bias_est = check.filter(want).bias_deviation_m(biased);
-  std::printf("  horizontal RMSE: check %.4f m, robust alone %.4f m; best %d (share %.2f), "
-              "bias estimate %.3f m\n",
-              out.rms_h_check, out.rms_h_plain, out.best, out.best_share, out.bias_est);
+  std::printf(
+      "  horizontal RMSE: check %.4f m, robust alone %.4f m; best %d (share %.2f), "
+      "bias estimate %.3f m\n",
+      out.rms_h_check, out.rms_h_plain, out.best, out.best_share, out.bias_est);
   return out;
 }
 
@@ -213,8 +216,8 @@ TEST(UwbAnchorCheck, FloatFollowsDouble) {
   int k = 0;
   for (double t = 0; t < 120; t += 0.04, ++k) {
     const int an = k % 4;
-    const double r = (circle(t) - kAnchors[an]).norm() + kCalibBias + noise(rng) +
-                     (an == 2 ? 0.4 : 0.0);
+    const double r =
+        (circle(t) - kAnchors[an]).norm() + kCalibBias + noise(rng) + (an == 2 ? 0.4 : 0.0);
     d.step(t - prev, an, r);
     f.step(float(t - prev), an, float(r));
     prev = t;
@@ -229,8 +232,8 @@ TEST(UwbAnchorCheck, FloatFollowsDouble) {
 // (anchor 2 / 4) against 0.430 / 0.459, 0.323 / 0.283, 0.270 / 0.253 m for the filter alone.
 TEST(UwbRcv, AnchorCheckOnInjectedBias) {
   for (int s = 1; s <= 3; ++s) {
-    const std::string dir = std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence" +
-                            std::to_string(s);
+    const std::string dir =
+        std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence" + std::to_string(s);
     hs::RcvSequence seq;
     std::string err;
     if (!hs::load_rcv_sequence(dir, seq, err)) GTEST_SKIP() << err;
@@ -254,8 +257,8 @@ TEST(UwbRcv, AnchorCheckOnInjectedBias) {
 // 0.115, 0.122 m with and without).
 TEST(UwbRcv, AnchorCheckKeepsTheCleanSequences) {
   for (int s = 1; s <= 3; ++s) {
-    const std::string dir = std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence" +
-                            std::to_string(s);
+    const std::string dir =
+        std::string(BRACELET_SHARED_DATA) + "/rcv_uwb/sequence" + std::to_string(s);
     hs::RcvSequence seq;
     std::string err;
     if (!hs::load_rcv_sequence(dir, seq, err)) GTEST_SKIP() << err;

@@ -343,14 +343,14 @@ class UwbRobustEkf {
   }
 
   /// The range model of anchor k at state x: predicted = |p - a_k| + b_calib,k (+ db, when
-  /// anchor k carries a bias state), its 1 x N Jacobian h (unit line of sight in p, 1 in that
-  /// bias state, 0 elsewhere) and the range variance (range_sigma_m sigma_scale)^2. False where
-  /// the model is invalid (the tag at the anchor).
+  /// anchor k carries a bias state), its 1 x N Jacobian h (unit line of sight in p, eq. 24; 1 in
+  /// that bias state, 0 elsewhere) and the range variance (range_sigma_m sigma_scale)^2. False
+  /// where the model is invalid (the tag at the anchor).
   bool range_model(const VecN<T, kN>& x, int k, T sigma_scale, RowN<T, kN>& h, T& predicted,
                    T& variance) const {
     const Vec3<T> p = x.template head<3>();
-    const UwbRangePrediction<T> m = predict_range(
-        p, anchors_[k], params_.range_sigma_m * sigma_scale, params_.min_distance_m);
+    const UwbRangePrediction<T> m =
+        predict_range(p, anchors_[k], params_.range_sigma_m * sigma_scale, params_.min_distance_m);
     if (!m.valid) return false;
     h = RowN<T, kN>::Zero();
     h.template head<3>() = m.H_range_p;
