@@ -34,6 +34,8 @@ echo
 echo "== 2. UWB localization on real ranges (rcv_uwb), through the virtual DS-TWR path [m] =="
 if [[ -d "$shared/rcv_uwb/sequence1" ]]; then
   "$hs" eval-uwb-rcv "$shared/rcv_uwb"
+  echo "-- one anchor biased for the whole sequence (injected; host-sim/uwb/README.md) --"
+  "$hs" eval-uwb-rcv "$shared/rcv_uwb" --inject-suite 2>/dev/null | grep -E '^(sequence[0-9]:|all )'
 else
   echo "($shared/rcv_uwb not found: skipped)"
 fi

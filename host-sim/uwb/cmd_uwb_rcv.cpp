@@ -531,7 +531,8 @@ int cmd_eval_uwb_rcv(int argc, char** argv) {
   }
   std::printf(
       "RMSE in m over the rows after the first 15 s. robust: the robust filter, one bias 0.25 m,\n"
-      "range sigma scaled by RX power; rob-flat: the same with one sigma for all ranges; rob-cal:\n"
+      "range sigma scaled by RX power, with the biased-anchor check; no-check: the same without\n"
+      "the check; rob-flat: the same with one sigma for all ranges; rob-cal:\n"
       "per-anchor biases from the first 15 s and the reference; paper: eq. 22-26, no bias, no\n"
       "gate. rej = ranges gated out, dwt = used down-weighted, >1m = ranges more than 1 m off\n"
       "the truth (after bias), >1mfw = of these used at full weight.%s\n",

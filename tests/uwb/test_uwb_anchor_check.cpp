@@ -271,3 +271,22 @@ TEST(UwbRcv, AnchorCheckKeepsTheCleanSequences) {
     EXPECT_LT(a, b + 0.005) << s;
   }
 }
+
+// --inject-bias ANCHOR:METRES[:METRES_AT_END]: strict numbers (io/cli.hpp), anchor 1..n.
+TEST(UwbRcv, InjectedBiasSpecIsParsedStrictly) {
+  hs::UwbInjectedBias b;
+  std::string why;
+  ASSERT_TRUE(hs::parse_injected_bias("2:0.4", 4, b, why)) << why;
+  EXPECT_EQ(b.anchor, 1);
+  EXPECT_EQ(b.start_m, 0.4);
+  EXPECT_EQ(b.end_m, 0.4);
+  ASSERT_TRUE(hs::parse_injected_bias("4:-0.4:0.6", 4, b, why)) << why;
+  EXPECT_EQ(b.anchor, 3);
+  EXPECT_EQ(b.start_m, -0.4);
+  EXPECT_EQ(b.end_m, 0.6);
+  for (const char* bad : {"0:0.4", "5:0.4", "2", "2:", "2:0x1", "2:inf", "2:nan", "2:0.4:",
+                          "2:6", "2:-5.5", "a:0.4", "02x:1", " 2:0.4", "2:0.4:0.5:1", "2:0.4abc"}) {
+    EXPECT_FALSE(hs::parse_injected_bias(bad, 4, b, why)) << bad;
+    EXPECT_FALSE(why.empty()) << bad;
+  }
+}
