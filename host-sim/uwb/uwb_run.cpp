@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "bracelet/kernels/uwb_bias.hpp"
+#include "io/cli.hpp"
 #include "uwb/range_source.hpp"
 
 namespace bracelet::hostsim {
@@ -113,6 +114,38 @@ void evaluate(const RcvSequence& seq, const UwbRunOptions& opt, UwbRunResult& re
 
 }  // namespace
 
+bool parse_injected_bias(const std::string& text, int n_anchors, UwbInjectedBias& out,
+                         std::string& why) {
+  std::vector<std::string> parts;
+  size_t from = 0;
+  while (true) {
+    const size_t c = text.find(':', from);
+    parts.push_back(text.substr(from, c == std::string::npos ? std::string::npos : c - from));
+    if (c == std::string::npos) break;
+    from = c + 1;
+  }
+  if (parts.size() < 2 || parts.size() > 3) {
+    why = "'" + text + "' is not ANCHOR:METRES[:METRES_AT_END]";
+    return false;
+  }
+  long k = 0;
+  if (!parse_integer(parts[0].c_str(), k) || k < 1 || k > n_anchors) {
+    why = "anchor '" + parts[0] + "' is not an integer in 1.." + std::to_string(n_anchors);
+    return false;
+  }
+  double v[2] = {0.0, 0.0};
+  for (size_t i = 1; i < parts.size(); ++i) {
+    if (!parse_number(parts[i].c_str(), v[i - 1]) || !(v[i - 1] >= -5.0 && v[i - 1] <= 5.0)) {
+      why = "'" + parts[i] + "' is not a number of metres in [-5, 5]";
+      return false;
+    }
+  }
+  out.anchor = static_cast<int>(k - 1);
+  out.start_m = v[0];
+  out.end_m = parts.size() == 3 ? v[1] : v[0];
+  return true;
+}
+
 UwbRunOptions default_uwb_rcv_options() {
   UwbRunOptions o;
   std::string why;
@@ -140,9 +173,16 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
   }
 
   kernels::UwbRobustEkf<double> robust(o.robust);
+  kernels::UwbAnchorCheckEkf<double> bank(o.robust, o.check);
   kernels::UwbPaperEkf<double> paper(o.paper);
   robust.set_anchors(anchors.data(), n);
-  if (o.start_hint) robust.start_at(seq.ranges.front().p_ref_m);
+  bank.set_anchors(anchors.data(), n);
+  if (o.start_hint) {
+    robust.start_at(seq.ranges.front().p_ref_m);
+    bank.start_at(seq.ranges.front().p_ref_m);
+  }
+  std::vector<int> best_count(static_cast<size_t>(n + 1), 0);
+  int best_total = 0;
   paper.set_anchors(anchors.data(), n);
   bool paper_init = false;
   std::vector<double> round_range(static_cast<size_t>(n), 0.0);
@@ -152,14 +192,21 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
 
   const std::vector<double> oracle = oracle_error(seq, o.oracle_bias_window_s);
 
+  const double t_first = seq.ranges.front().t_s;
+  const double t_span = seq.ranges.back().t_s - t_first;
   double t_prev = seq.ranges.front().t_s;
   for (size_t ri = 0; ri < seq.ranges.size(); ++ri) {
-    const RcvRange& r = seq.ranges[ri];
-    double range = r.range_m;
+    RcvRange r = seq.ranges[ri];
     if (!r.valid) {  // a negative recorded range: a gap, whatever the source
       ++st.invalid_ranges;
       continue;
     }
+    for (const UwbInjectedBias& inj : o.inject) {  // test cases: one anchor biased
+      if (inj.anchor != r.anchor) continue;
+      const double f = t_span > 0.0 ? (r.t_s - t_first) / t_span : 0.0;
+      r.range_m += inj.start_m + (inj.end_m - inj.start_m) * f;
+    }
+    double range = r.range_m;
     if (o.source && !o.source(r, range)) {
       ++st.source_gaps;
       continue;
@@ -173,10 +220,20 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
       const double dt = std::max(0.0, r.t_s - t_prev);
       t_prev = r.t_s;
       const double scale = kernels::uwb_sigma_scale_from_rx_power(r.rx_power_dbm, o.rx_power_sigma);
-      const ScalarUpdateDiag<double> d = robust.step(dt, r.anchor, range, scale);
+      const ScalarUpdateDiag<double> d = o.anchor_check ? bank.step(dt, r.anchor, range, scale)
+                                                        : robust.step(dt, r.anchor, range, scale);
       count(d, truth_err, st);
       res.diag.push_back({r.t_s, r.anchor, range, truth_err, d});
-      if (d.status == UpdateStatus::kApplied) res.rows.push_back({r.t_s, robust.position()});
+      if (o.anchor_check && r.t_s > st.eval_from_s) {
+        ++best_count[static_cast<size_t>(bank.best())];
+        ++best_total;
+      }
+      if (d.status == UpdateStatus::kApplied) {
+        const int fj = o.check_force_hypothesis;
+        res.rows.push_back({r.t_s, !o.anchor_check      ? robust.position()
+                                   : fj >= 0 && fj <= n ? bank.filter(fj).position()
+                                                        : bank.position()});
+      }
       continue;
     }
     // The paper's filter: one round = a fresh range from every anchor, updated together.
@@ -218,8 +275,16 @@ UwbRunResult run_uwb_rcv(const RcvSequence& seq, const UwbRunOptions& opt) {
     res.rows.push_back({r.t_s, paper.state().p_nav_m});
   }
   if (o.filter == UwbFilterKind::kRobust) {
-    st.initialisations = robust.state().initialisations;
-    st.reflections = robust.state().reflections;
+    const kernels::UwbRobustEkf<double>& f = o.anchor_check ? bank.filter(0) : robust;
+    st.initialisations = f.state().initialisations;
+    st.reflections = f.state().reflections;
+  }
+  if (o.filter == UwbFilterKind::kRobust && o.anchor_check) {
+    for (int j = 0; j <= n; ++j) {
+      st.hyp_share.push_back(
+          best_total > 0 ? double(best_count[static_cast<size_t>(j)]) / best_total : 0.0);
+      st.hyp_bias_m.push_back(j == 0 ? 0.0 : bank.filter(j).bias_deviation_m(j - 1));
+    }
   }
   evaluate(seq, o, res);
   return res;

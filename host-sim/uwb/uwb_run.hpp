@@ -25,6 +25,21 @@ enum class UwbBiasMode {
 /// Returns false when the exchange produced no range (a gap, not a stale value).
 using UwbRangeSourceFn = std::function<bool(const RcvRange& in, double& range_out_m)>;
 
+/// A range bias injected into one anchor's recorded ranges (a test case for the failure mode of an
+/// anchor biased for minutes): start_m at the sequence's first range, growing linearly to end_m at
+/// its last (end_m = start_m: constant). Added before the range source, so the filter and the
+/// truth error see it; the reported bias of the anchor is unchanged.
+struct UwbInjectedBias {
+  int anchor = 0;  ///< 0-based
+  double start_m = 0.0;
+  double end_m = 0.0;
+};
+
+/// Parses "ANCHOR:METRES[:METRES_AT_END]" (ANCHOR 1-based, 1..n_anchors; metres strict decimal in
+/// [-5, 5]). False, with `why`, on anything else.
+bool parse_injected_bias(const std::string& text, int n_anchors, UwbInjectedBias& out,
+                         std::string& why);
+
 struct UwbRunOptions {
   UwbFilterKind filter = UwbFilterKind::kRobust;
   /// Default: one bias for all anchors, 0.25 m (the best of 0.20-0.28 on sequence 1; the 15 s
@@ -37,6 +52,13 @@ struct UwbRunOptions {
   /// near-coplanar / collinear anchors.
   bool start_hint = true;
   kernels::UwbRobustParams<double> robust{};
+  /// Robust filter: the biased-anchor check (kernels::UwbAnchorCheckEkf, a bank of one-anchor
+  /// bias hypotheses around the robust filter); false: the robust filter alone.
+  bool anchor_check = true;
+  kernels::UwbAnchorCheckParams<double> check{};
+  /// ANALYSIS ONLY: >= 0 outputs hypothesis J's filter of the anchor check (0 = no bias state,
+  /// i = anchor i's bias state) instead of the weighted mean. -1 = off.
+  int check_force_hypothesis = -1;
   /// Robust filter: range sigma scaled by the RX power of the range (the DW1000's estimate that
   /// came with it, the file's Rxpower column): sigma x clamp(1 + (-70 dBm - P) / 8 dB, 0.7, 3).
   /// 8 dB: the best of 4-32 on sequence 1 (flat from 6 to 12); ref and clamps not tuned.
@@ -45,6 +67,8 @@ struct UwbRunOptions {
   /// true range error averaged over a centred window of this length [s], before the filter. Shows
   /// how fast the range error would have to be tracked to reach a given accuracy. 0 = off.
   double oracle_bias_window_s = 0.0;
+  /// Biases injected into the recorded ranges (test cases; empty = the data as recorded).
+  std::vector<UwbInjectedBias> inject;
   kernels::UwbPaperParams<double> paper{};
   /// The reference is interpolated only between poses at most this far apart [s].
   double ref_max_gap_s = 0.05;
@@ -78,7 +102,11 @@ struct UwbRunStats {
   int not_initialised = 0;         ///< arrived while the filter waited for initialisation
   int superseded = 0;  ///< paper: replaced by a newer range of the anchor before the round
   int initialisations = 0;
-  int reflections = 0;         ///< robust: mirrored back into the height band
+  int reflections = 0;  ///< robust: mirrored back into the height band
+  /// Anchor check: per hypothesis (0 = none, i = anchor i biased) the share of the ranges after
+  /// the calibration segment at which it was the most probable, and its final bias estimate [m].
+  std::vector<double> hyp_share;
+  std::vector<double> hyp_bias_m;
   int off_1m = 0;              ///< ranges more than 1 m off the truth (after bias)
   int off_1m_full_weight = 0;  ///< ... of these, used at full weight
   int off_1m_used = 0;         ///< ... of these, used at all (down-weighted)
