@@ -630,10 +630,8 @@ template <typename T>
 struct UwbAnchorCheckParams {
   /// Steady-state sigma [m] and correlation time [s] of the one-anchor bias state of H_i: the
   /// faults to catch are 0.3-0.6 m for whole sequences, constant or drifting by 0.6 m in 5 min
-  /// (random-walk intensity 2 sigma^2 / tau = 5e-4 m^2/s: 0.39 m in 5 min). Chosen on rcv_uwb
-  /// sequence 1 and its injected variants (host-sim/uwb/README.md): tau 200-10000 s, sigma
-  /// 0.4-0.8 m, memory 30-300 s and penalty 0-10 all gave 0.209-0.217 m mean horizontal there;
-  /// tau 1000 s the lowest worst case (the drift, 0.245 m against 0.252 m with 3000 s).
+  /// (random-walk intensity 2 sigma^2 / tau: 0.39 m in 5 min). Chosen on rcv_uwb sequence 1 and
+  /// its injected variants (the sweep is in host-sim/uwb/README.md).
   T bias_sigma_m = T(0.5);
   T bias_tau_s = T(1000);
   /// Memory of the log-likelihood sums [s] (forgetting factor 1 - dt / memory_s per range).
