@@ -27,5 +27,6 @@ int cmd_calibrate_acc(int argc, char** argv);
 int cmd_eval_mag_cal(int argc, char** argv);
 int cmd_monitor(int argc, char** argv);
 int cmd_view(int argc, char** argv);
+int cmd_eval_tag(int argc, char** argv);
 
 }  // namespace bracelet::hostsim

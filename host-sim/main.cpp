@@ -58,6 +58,8 @@ const Command kCommands[] = {
     {"monitor", cmd_monitor, "monitor PORT [--bind ADDR] [--seconds S] [--count N]"},
     {"view", cmd_view,
      "view OUTDIR --out VIEW.html [--recording DIR] [--method M | --estimate F] [--rate HZ]"},
+    {"eval-tag", cmd_eval_tag,
+     "eval-tag DIR [--method uwb|uwb_robust|best|all] [--out OUTDIR] [--oracle-bias] [--set NAME=VALUE]"},
 };
 
 void print_usage(std::FILE* f) {
