@@ -147,6 +147,7 @@ int cmd_eval_tag(int argc, char** argv) {
     if (m == "best") {
       row.set("yaw_hypothesis", Json::number(st.selected_hypothesis));
       row.set("yaw_selected_at_s", Json::number(st.selected_at_s));
+      row.set("gravity_along", Json::string(st.gravity_sign < 0 ? "+z" : st.gravity_sign > 0 ? "-z" : "undecided"));
       Json b = Json::object();
       for (std::size_t k = 0; k < st.range_bias_m.size(); ++k)
         b.set(std::to_string(rec.anchors[k].id), Json::number(st.range_bias_m[k]));
@@ -171,8 +172,9 @@ int cmd_eval_tag(int argc, char** argv) {
                   st.ranges, st.applied, st.rejected);
     }
     if (m == "best")
-      std::printf("  best: yaw hypothesis %d kept after %.2f s\n", st.selected_hypothesis,
-                  st.selected_at_s);
+      std::printf("  best: hypothesis %d kept after %.2f s (gravity along %s of the anchor frame)\n",
+                  st.selected_hypothesis, st.selected_at_s,
+                  st.gravity_sign < 0 ? "+z" : st.gravity_sign > 0 ? "-z" : "?");
     rows.push(row);
   }
   summary.set("methods", rows);

@@ -146,6 +146,7 @@ std::vector<TagEstimateRow> run_tag_best(const TagRecording& rec, const TagRunOp
     t_prev = s.t_s;
     if (stats.selected_hypothesis < 0 && ins.selected() >= 0) {
       stats.selected_hypothesis = ins.selected();
+      stats.gravity_sign = ins.best().gravity_sign();
       stats.selected_at_s = s.t_s - t0;
     }
     if (!ins.initialised()) continue;
@@ -191,6 +192,11 @@ bool set_tag_ins_param(kn::TagInsParams<double>& p, const std::string& name, dou
       {"select_hold_s", &p.select_hold_s},
       {"select_same_heading_tan_half", &p.select_same_heading_tan_half},
   };
+  if (name == "gravity_sign") {
+    if (value != -1 && value != 0 && value != 1) return false;
+    p.gravity_sign = static_cast<int>(value);
+    return true;
+  }
   for (const Entry& e : table) {
     if (name == e.name) {
       *e.field = value;

@@ -149,9 +149,11 @@ struct SimResult {
   double heading_err_end_deg = 0;
   double pos_rmse_after_m = 0;
   int selected = -1;
+  int gravity_sign = 0;
 };
 
-SimResult simulate(double yaw0, unsigned seed) {
+// gravity_z: gravity along -z (-1, a z-up anchor frame) or +z (+1, a mirror-image anchor frame).
+SimResult simulate(double yaw0, unsigned seed, int gravity_sign = 0, double gravity_z = -1) {
   Truth tr;
   tr.yaw0 = yaw0;
   std::mt19937 rng(seed);
@@ -161,7 +163,9 @@ SimResult simulate(double yaw0, unsigned seed) {
   const double bias[5] = {-0.01, -0.1, 0.12, -0.18, 0.0};
   kn::UwbAnchor<double> an[5];
   for (int i = 0; i < 5; ++i) an[i].p_nav_m = anchors[i];
-  kn::TagIns<double> ins;
+  kn::TagInsParams<double> prm;
+  prm.gravity_sign = gravity_sign;
+  kn::TagIns<double> ins(prm);
   EXPECT_TRUE(ins.set_anchors(an, 5));
   const V3 bg(0.006, -0.004, 0.005), ba(0.05, -0.08, 0.1);
   const double t_end = 40.0;
@@ -191,7 +195,7 @@ SimResult simulate(double yaw0, unsigned seed) {
       next_burst += 1.0 / 16.0;
     }
     const Q q = tr.q(t);
-    const V3 f = kn::quat_rotate(kn::quat_conj(q), V3(acc_nav(t) + V3(0, 0, 9.81)));
+    const V3 f = kn::quat_rotate(kn::quat_conj(q), V3(acc_nav(t) - V3(0, 0, 9.81 * gravity_z)));
     const V3 gyr = rate_body(t) + bg + V3(n01(rng), n01(rng), n01(rng)) * 2.6e-4 * std::sqrt(82.0);
     const V3 acc = f + ba + V3(n01(rng), n01(rng), n01(rng)) * 2.3e-3 * std::sqrt(82.0);
     ins.imu(t - t_prev, gyr, acc);
@@ -204,6 +208,7 @@ SimResult simulate(double yaw0, unsigned seed) {
   res.heading_err_end_deg = heading_error_rad(ins.best().nominal().q_nav_body, tr.q(t)) * 180 / kPi;
   res.pos_rmse_after_m = n > 0 ? std::sqrt(sse / n) : 1e9;
   res.selected = ins.selected();
+  res.gravity_sign = ins.best().gravity_sign();
   return res;
 }
 
@@ -211,16 +216,29 @@ SimResult simulate(double yaw0, unsigned seed) {
 
 TEST(TagIns, HeadingConvergesFrom180DegreesOff) {
   // Hypothesis 0 (the tilt-only start) is yaw0 off the truth: 180 deg, and 200 deg (between two
-  // hypotheses of the bank, 20 and 40 deg from the nearest).
+  // hypotheses of the bank, 20 and 40 deg from the nearest), and 75 deg. The bank also holds the
+  // mirror-image gravity (+z); the ranges must reject it.
   for (double yaw0_deg : {180.0, 200.0, 75.0}) {
     const SimResult r = simulate(yaw0_deg * kPi / 180, 7);
     EXPECT_GE(r.selected, 0) << yaw0_deg;
+    EXPECT_EQ(r.gravity_sign, 1) << yaw0_deg;
     EXPECT_LT(r.heading_err_end_deg, 5.0) << yaw0_deg;
     EXPECT_LT(r.pos_rmse_after_m, 0.08) << yaw0_deg;
     std::printf("yaw0 %.0f deg: hypothesis %d, heading error at 40 s %.2f deg, position RMSE "
                 "after 25 s %.3f m\n",
                 yaw0_deg, r.selected, r.heading_err_end_deg, r.pos_rmse_after_m);
   }
+}
+
+TEST(TagIns, MirrorImageAnchorFrameIsFound) {
+  // The same walk in an anchor frame whose z points down (gravity along +z): the bank keeps a
+  // hypothesis with gravity along +z and tracks as well.
+  const SimResult r = simulate(180.0 * kPi / 180, 7, 0, +1);
+  EXPECT_GE(r.selected, 0);
+  EXPECT_EQ(r.gravity_sign, -1);
+  EXPECT_LT(r.pos_rmse_after_m, 0.08);
+  std::printf("mirror frame: hypothesis %d, position RMSE after 25 s %.3f m\n", r.selected,
+              r.pos_rmse_after_m);
 }
 
 TEST(TagIns, SingleFilterConvergesFromLargeYawError) {

@@ -38,7 +38,7 @@ TEST(TagWalk1, MethodsWithinTheirMeasuredBounds) {
   const hs::TagRunOptions opt;
   hs::TagRunStats st;
   // Measured (host-sim eval-tag): uwb 0.4827 / 0.3974, uwb_robust 0.2375 / 0.1388,
-  // best 0.2696 / 0.1489 (3D / horizontal).
+  // best 0.2093 / 0.1265 (3D / horizontal).
   const hs::TagRmse uwb = hs::tag_rmse(hs::run_tag_uwb_paper(rec, opt, st), rec.reference);
   print("uwb", uwb);
   EXPECT_LT(uwb.d3, 0.495);
@@ -50,8 +50,11 @@ TEST(TagWalk1, MethodsWithinTheirMeasuredBounds) {
   const auto best_rows = hs::run_tag_best(rec, opt, st);
   const hs::TagRmse best = hs::tag_rmse(best_rows, rec.reference);
   print("best", best);
-  EXPECT_LT(best.d3, 0.28);
-  EXPECT_LT(best.horizontal, 0.155);
+  EXPECT_LT(best.d3, 0.215);
+  EXPECT_LT(best.horizontal, 0.13);
+  EXPECT_LT(best.d3, rob.d3);
+  // walk1's anchor frame is the mirror image of the room for the IMU (host-sim/tag/README.md).
+  EXPECT_EQ(st.gravity_sign, -1);
   EXPECT_GT(best.n, 4000);  // one row per IMU sample after the first 5 s
   for (const hs::TagEstimateRow& r : best_rows) {
     ASSERT_TRUE(r.p_nav_m.allFinite() && r.q_nav_body.allFinite());

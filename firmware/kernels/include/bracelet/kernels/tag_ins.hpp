@@ -25,7 +25,11 @@
 //   the horizontal acceleration, dv = -[C f]x dtheta), and an EKF linearised about a yaw 180 deg
 //   off does not find it (the linearisation holds to a few tens of degrees), so TagIns runs
 //   kTagInsYawHypotheses filters whose yaws are spread over the circle, each with a yaw sigma of
-//   half the spacing (large yaw variance, still in the linear range). Each accumulates the
+//   half the spacing (large yaw variance, still in the linear range). By default the bank holds
+//   each yaw twice, with gravity along -z and along +z of the anchor frame: ranges cannot tell an
+//   anchor frame from its mirror image, and a recording's may be one (walk1's is: with gravity
+//   along -z the IMU's vertical acceleration is the opposite of the reference's); the ranges'
+//   likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it instead). Each accumulates the
 //   negative log-likelihood of its range innovations (y^2 / S + ln S; a gated range counts
 //   gate_chi2 + ln S); once one leads all others by select_margin for select_hold_s in a row, the
 //   others are dropped and that one runs alone (hypotheses whose heading has converged to within
@@ -52,28 +56,36 @@ namespace bracelet::kernels {
 /// Most anchors of the tag filter (compile-time maximum; the anchor count is set at run time).
 inline constexpr int kTagInsMaxAnchors = 8;
 inline constexpr int kTagInsStates = kTagInsCoreStates + kTagInsMaxAnchors;
-/// Yaw hypotheses of TagIns (spacing 360 / 6 = 60 deg, each with a yaw sigma of 30 deg).
+/// Yaw hypotheses of TagIns (spacing 360 / 6 = 60 deg, each with a yaw sigma of 30 deg) ...
 inline constexpr int kTagInsYawHypotheses = 6;
+/// ... for each sign of gravity along the anchor frame's z (see TagInsParams::gravity_sign).
+inline constexpr int kTagInsHypotheses = 2 * kTagInsYawHypotheses;
 
 template <typename T>
 struct TagInsParams {
   /// Gravity [m/s^2].
   T gravity_m_s2 = T(9.81);
+  /// Gravity along the anchor frame's -z (+1), +z (-1), or either (0: both are hypotheses of the
+  /// bank and the ranges decide). A recording's anchor frame may be a mirror image of the room
+  /// (ranges do not tell a frame from its mirror image; walk1's is one: see
+  /// host-sim/tag/README.md); the INS then needs gravity along +z. Default 0.
+  int gravity_sign = 0;
   /// Gyro white noise [rad/s/sqrt(Hz)]: the ICM-20948's 0.015 dps/sqrt(Hz) is 2.6e-4; taken x4
   /// (1e-3) for the time-stamp jitter of the samples (12.1-12.4 ms, up to 21 ms).
   T gyr_noise_rad_s_rthz = T(1e-3);
   /// Accelerometer white noise [m/s^2/sqrt(Hz)]: the ICM-20948's 230 ug/sqrt(Hz) is 2.3e-3; taken
-  /// far larger (0.3), because on walk1 the IMU's nav-frame accelerations do not follow the
-  /// reference's as the model says (host-sim/tag/README.md, "What limits best"): with 0.05 the
-  /// filter diverges at the first turn, 0.2-1 give the same 0.27-0.29 m 3D.
-  T acc_noise_m_s2_rthz = T(0.3);
+  /// x20 (0.05) for what the model leaves out on a hand-held stick (the hand's shake, the IMU not
+  /// at the antenna, the sensor's scale errors: it reads 10.00 m/s^2 at rest). On walk1 0.02 /
+  /// 0.05 / 0.1 gave 0.265 / 0.231 / 0.230 m 3D (range bias prior 0.1).
+  T acc_noise_m_s2_rthz = T(0.05);
   /// Bias random walks [rad/s^2/sqrt(Hz)], [m/s^3/sqrt(Hz)], range bias [m/sqrt(s)].
   T gyr_bias_rw = T(2e-5);
   T acc_bias_rw = T(5e-4);
   T range_bias_rw_m_rts = T(0.003);
-  /// Range noise sigma [m]: the 7-13 cm spread of the ranges about their biased mean plus the
-  /// range biases' part that the bias states do not take (0.15; 0.1 was 0.30 m 3D on walk1).
-  T range_sigma_m = T(0.15);
+  /// Range noise sigma [m]: the 7-13 cm spread of the ranges plus the pose-dependent part of the
+  /// range errors that the bias states do not take; 0.25 as UwbRobustParams (0.15 / 0.2 / 0.3 on
+  /// walk1: 0.24 / 0.239 / 0.226 m 3D).
+  T range_sigma_m = T(0.25);
   /// Gate (chi-square, 1 dof), Huber threshold [sigma], absolute innovation bound [m].
   T gate_chi2 = T(9);
   T huber_k = T(2);
@@ -85,10 +97,13 @@ struct TagInsParams {
   T init_tilt_sigma_rad = T(0.05);
   T init_gyr_bias_sigma_rad_s = T(0.02);
   T init_acc_bias_sigma_m_s2 = T(0.2);
-  T init_range_bias_sigma_m = T(0.1);
+  /// Range bias prior [m]: half the spread of walk1's biases (-0.18 to +0.12 m); at rest the
+  /// biases and the position cannot be told apart, and the full spread (0.1) let the biases take
+  /// part of a position error at the start (walk1: 0.1 / 0.05 / 0.03 gave 0.231 / 0.212 / 0.205 m).
+  T init_range_bias_sigma_m = T(0.05);
   /// Lever arm IMU -> antenna, prior zero with this sigma per axis [m] (0: not estimated, the
   /// default). The parts of a hand-held unit lie within some 20 cm of each other, but on walk1
-  /// estimating it (0.2) made best worse (0.29 against 0.27 m 3D), so it is off.
+  /// estimating it made best worse (0.1 / 0.2: 0.244 / 0.298 against 0.231 m 3D), so it is off.
   T init_lever_sigma_m = T(0);
   /// Initialisation from the ranges (see the file comment).
   T init_window_s = T(0.3);
@@ -116,8 +131,11 @@ class TagInsEkf {
     for (int i = 0; i < n_anchors_; ++i) anchors_[i] = anchors[i];
   }
 
-  /// Starts at p0 with attitude q0; yaw_sigma_rad the initial yaw (nav z) sigma.
-  void start(const Vec3<T>& p0_nav_m, const Quat<T>& q0_nav_body, T yaw_sigma_rad) {
+  /// Starts at p0 with attitude q0; yaw_sigma_rad the initial yaw (nav z) sigma; gravity along
+  /// -z (gravity_sign +1) or +z (-1).
+  void start(const Vec3<T>& p0_nav_m, const Quat<T>& q0_nav_body, T yaw_sigma_rad,
+             int gravity_sign = 1) {
+    g_signed_ = gravity_sign < 0 ? -params_.gravity_m_s2 : params_.gravity_m_s2;
     x_ = TagInsNominal<T>{};
     x_.p_nav_m = p0_nav_m;
     x_.q_nav_body = q0_nav_body;
@@ -152,7 +170,7 @@ class TagInsEkf {
     if (!started_ || !(dt_s > T(0)) || !is_finite(dt_s)) return;
     using M15 = Eigen::Matrix<T, kTagInsNavStates, kTagInsNavStates>;
     const M15 f = tag_ins_error_transition(x_, gyr_, acc_, dt_s);
-    x_ = tag_ins_propagate_nominal(x_, gyr_, acc_, dt_s, params_.gravity_m_s2);
+    x_ = tag_ins_propagate_nominal(x_, gyr_, acc_, dt_s, g_signed_);
     // P = F P F^T with F = blockdiag(F15, I): the strapdown block and its cross terms with the
     // lever arm and the range biases.
     const int nb = n_anchors_;
@@ -242,6 +260,8 @@ class TagInsEkf {
   T range_bias_m(int k) const { return br_[k]; }
   /// The accumulated negative log-likelihood of the ranges since start().
   T nll() const { return nll_; }
+  /// Gravity along -z (+1) or +z (-1) in this filter.
+  int gravity_sign() const { return g_signed_ < T(0) ? -1 : 1; }
   bool started() const { return started_; }
   int anchor_count() const { return n_anchors_; }
 
@@ -254,6 +274,7 @@ class TagInsEkf {
   MatN<T, kN> P_ = MatN<T, kN>::Zero();
   Vec3<T> gyr_ = Vec3<T>::Zero(), acc_ = Vec3<T>::Zero();
   T nll_ = T(0);
+  T g_signed_ = T(9.81);
   bool started_ = false;
 };
 
@@ -262,7 +283,7 @@ template <typename T>
 class TagIns {
  public:
   using Params = TagInsParams<T>;
-  static constexpr int kH = kTagInsYawHypotheses;
+  static constexpr int kH = kTagInsHypotheses;
 
   explicit TagIns(const Params& params = Params{}) : params_(params) {}
 
@@ -272,6 +293,7 @@ class TagIns {
     n_anchors_ = n;
     for (int i = 0; i < n; ++i) anchors_[i] = anchors[i];
     for (int h = 0; h < kH; ++h) bank_[h].configure(params_, anchors_, n_anchors_);
+    n_active_ = params_.gravity_sign == 0 ? kH : kTagInsYawHypotheses;
     reset();
     return true;
   }
@@ -321,7 +343,7 @@ class TagIns {
       return d;
     }
     if (selected_ >= 0) return bank_[selected_].update_range(k, range_m);
-    for (int h = 0; h < kH; ++h) {
+    for (int h = 0; h < n_active_; ++h) {
       const ScalarUpdateDiag<T> dh = bank_[h].update_range(k, range_m);
       if (h == leader_) d = dh;
     }
@@ -331,6 +353,8 @@ class TagIns {
   bool initialised() const { return initialised_; }
   /// The hypothesis running alone, -1 while the bank still runs.
   int selected() const { return selected_; }
+  /// Hypotheses in use (12, or 6 with a known gravity sign).
+  int hypothesis_count() const { return n_active_; }
   /// The filter whose state is the output (the selected one, else the current leader).
   const TagInsEkf<T>& best() const { return bank_[selected_ >= 0 ? selected_ : leader_]; }
   const TagInsEkf<T>& hypothesis(int h) const { return bank_[h]; }
@@ -344,21 +368,23 @@ class TagIns {
       bank_[selected_].propagate(dt_s);
       return;
     }
-    for (int h = 0; h < kH; ++h) bank_[h].propagate(dt_s);
+    for (int h = 0; h < n_active_; ++h) bank_[h].propagate(dt_s);
     // The leader and how long it has led by the margin.
     int lead = 0;
-    for (int h = 1; h < kH; ++h)
+    for (int h = 1; h < n_active_; ++h)
       if (bank_[h].nll() < bank_[lead].nll()) lead = h;
     // The best of the hypotheses that disagree with the leader's heading (neighbours that
     // converged to the same heading are the same answer, not a rival).
     T second = T(0);
     bool any = false;
     const Quat<T>& ql = bank_[lead].nominal().q_nav_body;
-    for (int h = 0; h < kH; ++h) {
+    for (int h = 0; h < n_active_; ++h) {
       if (h == lead) continue;
       const Quat<T> e = quat_mul(bank_[h].nominal().q_nav_body, quat_conj(ql));
       using std::abs;
-      if (abs(e(3)) <= params_.select_same_heading_tan_half * abs(e(0))) continue;
+      if (bank_[h].gravity_sign() == bank_[lead].gravity_sign() &&
+          abs(e(3)) <= params_.select_same_heading_tan_half * abs(e(0)))
+        continue;
       if (!any || bank_[h].nll() < second) second = bank_[h].nll();
       any = true;
     }
@@ -385,14 +411,17 @@ class TagIns {
     const UwbMultilatResult<T> fix =
         multilaterate<T, kTagInsMaxAnchors>(a, r, n_anchors_, params_.multilat, nullptr);
     if (!fix.valid || fix.rms_residual_m > params_.init_max_rms_m) return;
-    Quat<T> q_tilt;
-    if (!quat_from_acc(acc_lp_, q_tilt)) return;
+    // The still specific force points against gravity: along +z, or along -z when gravity is
+    // along +z (hypotheses kTagInsYawHypotheses.. of the bank, or gravity_sign -1).
+    Quat<T> q_tilt, q_flip;
+    if (!quat_from_acc(acc_lp_, q_tilt) || !quat_from_acc(Vec3<T>(-acc_lp_), q_flip)) return;
     const T pi = T(3.141592653589793);
-    const T spacing = T(2) * pi / T(kH);
-    for (int h = 0; h < kH; ++h) {
-      const Vec3<T> yaw(T(0), T(0), spacing * T(h));
-      const Quat<T> q0 = quat_normalized(quat_mul(quat_exp(yaw), q_tilt));
-      bank_[h].start(fix.p_nav_m, q0, spacing * T(0.5));
+    const T spacing = T(2) * pi / T(kTagInsYawHypotheses);
+    for (int h = 0; h < n_active_; ++h) {
+      const bool flipped = params_.gravity_sign < 0 || h >= kTagInsYawHypotheses;
+      const Vec3<T> yaw(T(0), T(0), spacing * T(h % kTagInsYawHypotheses));
+      const Quat<T> q0 = quat_normalized(quat_mul(quat_exp(yaw), flipped ? q_flip : q_tilt));
+      bank_[h].start(fix.p_nav_m, q0, spacing * T(0.5), flipped ? -1 : 1);
     }
     initialised_ = true;
     selected_ = -1;
@@ -404,6 +433,7 @@ class TagIns {
   UwbAnchor<T> anchors_[kTagInsMaxAnchors];
   int n_anchors_ = 0;
   TagInsEkf<T> bank_[kH];
+  int n_active_ = kH;  ///< hypotheses in use (6 with a known gravity sign)
   bool initialised_ = false;
   int selected_ = -1;
   int leader_ = 0;
