@@ -75,16 +75,16 @@ struct TagInsParams {
   T gyr_noise_rad_s_rthz = T(1e-3);
   /// Accelerometer white noise [m/s^2/sqrt(Hz)]: the ICM-20948's 230 ug/sqrt(Hz) is 2.3e-3; taken
   /// x20 (0.05) for what the model leaves out on a hand-held stick (the hand's shake, the IMU not
-  /// at the antenna, the sensor's scale errors: it reads 10.00 m/s^2 at rest). On walk1 0.02 /
-  /// 0.05 / 0.1 gave 0.265 / 0.231 / 0.230 m 3D (range bias prior 0.1).
+  /// at the antenna, the sensor's scale errors: it reads 10.00 m/s^2 at rest). On walk1 0.01 /
+  /// 0.02 / 0.05 / 0.1 / 0.3 gave 0.269 / 0.235 / 0.209 / 0.210 / 0.228 m 3D.
   T acc_noise_m_s2_rthz = T(0.05);
   /// Bias random walks [rad/s^2/sqrt(Hz)], [m/s^3/sqrt(Hz)], range bias [m/sqrt(s)].
   T gyr_bias_rw = T(2e-5);
   T acc_bias_rw = T(5e-4);
   T range_bias_rw_m_rts = T(0.003);
   /// Range noise sigma [m]: the 7-13 cm spread of the ranges plus the pose-dependent part of the
-  /// range errors that the bias states do not take; 0.25 as UwbRobustParams (0.15 / 0.2 / 0.3 on
-  /// walk1: 0.24 / 0.239 / 0.226 m 3D).
+  /// range errors that the bias states do not take; 0.25 as UwbRobustParams (0.1 / 0.15 / 0.2 /
+  /// 0.3 on walk1: 0.658 / 0.246 / 0.215 / 0.209 m 3D, against 0.209 with 0.25).
   T range_sigma_m = T(0.25);
   /// Gate (chi-square, 1 dof), Huber threshold [sigma], absolute innovation bound [m].
   T gate_chi2 = T(9);
@@ -99,11 +99,12 @@ struct TagInsParams {
   T init_acc_bias_sigma_m_s2 = T(0.2);
   /// Range bias prior [m]: half the spread of walk1's biases (-0.18 to +0.12 m); at rest the
   /// biases and the position cannot be told apart, and the full spread (0.1) let the biases take
-  /// part of a position error at the start (walk1: 0.1 / 0.05 / 0.03 gave 0.231 / 0.212 / 0.205 m).
+  /// part of a position error at the start (walk1: 0.1 / 0.05 / 0.03 / 0 gave 0.229 / 0.209 /
+  /// 0.203 / 0.215 m 3D).
   T init_range_bias_sigma_m = T(0.05);
   /// Lever arm IMU -> antenna, prior zero with this sigma per axis [m] (0: not estimated, the
   /// default). The parts of a hand-held unit lie within some 20 cm of each other, but on walk1
-  /// estimating it made best worse (0.1 / 0.2: 0.244 / 0.298 against 0.231 m 3D), so it is off.
+  /// estimating it made best worse (0.1 / 0.2: 0.230 / 0.287 against 0.209 m 3D), so it is off.
   T init_lever_sigma_m = T(0);
   /// Initialisation from the ranges (see the file comment).
   T init_window_s = T(0.3);
