@@ -59,7 +59,8 @@ const Command kCommands[] = {
     {"view", cmd_view,
      "view OUTDIR --out VIEW.html [--recording DIR] [--method M | --estimate F] [--rate HZ]"},
     {"eval-tag", cmd_eval_tag,
-     "eval-tag DIR [--method uwb|uwb_robust|best|all] [--out OUTDIR] [--oracle-bias] [--set NAME=VALUE]"},
+     "eval-tag DIR [--method uwb|uwb_robust|best|all] [--out OUTDIR] [--oracle-bias] [--set "
+     "NAME=VALUE]"},
 };
 
 void print_usage(std::FILE* f) {

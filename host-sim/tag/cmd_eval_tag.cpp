@@ -147,7 +147,9 @@ int cmd_eval_tag(int argc, char** argv) {
     if (m == "best") {
       row.set("yaw_hypothesis", Json::number(st.selected_hypothesis));
       row.set("yaw_selected_at_s", Json::number(st.selected_at_s));
-      row.set("gravity_along", Json::string(st.gravity_sign < 0 ? "+z" : st.gravity_sign > 0 ? "-z" : "undecided"));
+      row.set("gravity_along", Json::string(st.gravity_sign < 0   ? "+z"
+                                            : st.gravity_sign > 0 ? "-z"
+                                                                  : "undecided"));
       Json b = Json::object();
       for (std::size_t k = 0; k < st.range_bias_m.size(); ++k)
         b.set(std::to_string(rec.anchors[k].id), Json::number(st.range_bias_m[k]));
@@ -163,22 +165,26 @@ int cmd_eval_tag(int argc, char** argv) {
       e.set("3d", Json::number(r.d3));
       e.set("rows", Json::number(r.n));
       row.set("rmse_m", e);
-      std::printf("  %-11s %8.4f %8.4f %8.4f %8.4f %8.4f   (%d rows; ranges %d, applied %d, "
-                  "gated %d)\n",
-                  m.c_str(), r.x, r.y, r.z, r.horizontal, r.d3, r.n, st.ranges, st.applied,
-                  st.rejected);
+      std::printf(
+          "  %-11s %8.4f %8.4f %8.4f %8.4f %8.4f   (%d rows; ranges %d, applied %d, "
+          "gated %d)\n",
+          m.c_str(), r.x, r.y, r.z, r.horizontal, r.d3, r.n, st.ranges, st.applied, st.rejected);
     } else {
       std::printf("  %-11s %zu rows (ranges %d, applied %d, gated %d)\n", m.c_str(), est.size(),
                   st.ranges, st.applied, st.rejected);
     }
     if (m == "best")
-      std::printf("  best: hypothesis %d kept after %.2f s (gravity along %s of the anchor frame)\n",
-                  st.selected_hypothesis, st.selected_at_s,
-                  st.gravity_sign < 0 ? "+z" : st.gravity_sign > 0 ? "-z" : "?");
+      std::printf(
+          "  best: hypothesis %d kept after %.2f s (gravity along %s of the anchor frame)\n",
+          st.selected_hypothesis, st.selected_at_s,
+          st.gravity_sign < 0   ? "+z"
+          : st.gravity_sign > 0 ? "-z"
+                                : "?");
     rows.push(row);
   }
   summary.set("methods", rows);
-  if (rec.has_reference && !write_text_file(out_dir + "/summary.json", summary.dump(1) + "\n", error)) {
+  if (rec.has_reference &&
+      !write_text_file(out_dir + "/summary.json", summary.dump(1) + "\n", error)) {
     std::fprintf(stderr, "eval-tag: %s\n", error.c_str());
     return 1;
   }

@@ -105,7 +105,7 @@ std::vector<TagEstimateRow> run_tag_uwb_robust(const TagRecording& rec, const Ta
   const auto anchors = anchors_of(rec, opt);
   kn::UwbRobustParams<double> p;
   p.range_sigma_m = opt.uwb_robust_range_sigma_m;
-  p.acc_psd_m2_s3 = 1.0;                    // a walking person (rcv_uwb's drone: 0.3)
+  p.acc_psd_m2_s3 = 1.0;  // a walking person (rcv_uwb's drone: 0.3)
   kn::UwbRobustEkf<double> ekf(p);
   ekf.set_anchors(anchors.data(), static_cast<int>(anchors.size()));
   double t_prev = rec.uwb.empty() ? 0.0 : rec.uwb.front().t_s;

@@ -34,9 +34,9 @@ struct TagRunStats {
   int ranges = 0;
   int applied = 0;
   int rejected = 0;
-  int selected_hypothesis = -1;  ///< best: the yaw hypothesis kept (-1: never decided)
-  double selected_at_s = -1;     ///< best: when, from the recording's first time stamp [s]
-  int gravity_sign = 0;          ///< best: the kept hypothesis' gravity, -z (+1) or +z (-1)
+  int selected_hypothesis = -1;      ///< best: the yaw hypothesis kept (-1: never decided)
+  double selected_at_s = -1;         ///< best: when, from the recording's first time stamp [s]
+  int gravity_sign = 0;              ///< best: the kept hypothesis' gravity, -z (+1) or +z (-1)
   std::vector<double> range_bias_m;  ///< best: the estimated range biases at the end
 };
 

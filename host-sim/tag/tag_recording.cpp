@@ -61,7 +61,8 @@ bool check_header(const CsvReader& csv, const std::vector<std::string>& required
   if (present != 0 && present != static_cast<int>(optional.size())) {
     for (const std::string& n : optional) {
       if (csv.column(n) < 0) {
-        error = where(csv) + "header has no column '" + n + "' (the optional columns come together)";
+        error =
+            where(csv) + "header has no column '" + n + "' (the optional columns come together)";
         return false;
       }
     }
@@ -70,8 +71,8 @@ bool check_header(const CsvReader& csv, const std::vector<std::string>& required
   return true;
 }
 
-bool finite_fields(const CsvReader& csv, const std::vector<double>& row, const std::vector<int>& idx,
-                   std::size_t count, std::string& error) {
+bool finite_fields(const CsvReader& csv, const std::vector<double>& row,
+                   const std::vector<int>& idx, std::size_t count, std::string& error) {
   for (std::size_t i = 0; i < count; ++i) {
     if (idx[i] < 0) continue;
     if (!std::isfinite(row[static_cast<std::size_t>(idx[i])])) {
@@ -119,9 +120,9 @@ bool read_anchors(const std::string& path, std::vector<TagAnchor>& out, std::str
       error = where(csv) + "more than " + std::to_string(kTagMaxAnchors) + " anchors";
       return false;
     }
-    a.p_nav_m = Eigen::Vector3d(row[static_cast<std::size_t>(c[1])],
-                                row[static_cast<std::size_t>(c[2])],
-                                row[static_cast<std::size_t>(c[3])]);
+    a.p_nav_m =
+        Eigen::Vector3d(row[static_cast<std::size_t>(c[1])], row[static_cast<std::size_t>(c[2])],
+                        row[static_cast<std::size_t>(c[3])]);
     out.push_back(a);
   }
   if (!error.empty()) return false;
@@ -251,7 +252,8 @@ bool read_tag_json(const std::string& path, TagRecording& rec, std::string& erro
   for (const auto& [key, val] : rb->members()) {
     long long id = -1;
     int k = -1;
-    if (!key.empty() && key.size() <= 5 && key.find_first_not_of("0123456789") == std::string::npos &&
+    if (!key.empty() && key.size() <= 5 &&
+        key.find_first_not_of("0123456789") == std::string::npos &&
         (key.size() == 1 || key[0] != '0')) {
       id = std::stoll(key);
       if (id <= 65535) k = tag_anchor_index(rec.anchors, static_cast<int>(id));

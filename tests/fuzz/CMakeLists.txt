@@ -10,6 +10,7 @@ set(_parser_sources
   ${CMAKE_SOURCE_DIR}/host-sim/uwb/rcv_data.cpp
   ${CMAKE_SOURCE_DIR}/host-sim/uwb/anchor_check.cpp
   ${CMAKE_SOURCE_DIR}/host-sim/sim/recording.cpp
+  ${CMAKE_SOURCE_DIR}/host-sim/tag/tag_recording.cpp
   ${CMAKE_SOURCE_DIR}/firmware/hosted/json.cpp
   ${CMAKE_SOURCE_DIR}/firmware/hosted/record_json.cpp
   ${CMAKE_SOURCE_DIR}/firmware/linux/config.cpp
@@ -38,7 +39,7 @@ if(BRACELET_FUZZ)
   target_link_libraries(bracelet_fuzz_parsers PUBLIC bracelet_hal_replay bracelet_hal_text
                         bracelet_mpu9250 bracelet_dw1000 bracelet_kernels PkgConfig::FUZZ_MATIO)
   add_custom_target(fuzz_all)
-  foreach(t trace csv json mat rcv_uwb recording config)
+  foreach(t trace csv json mat rcv_uwb recording config tag_recording)
     add_executable(fuzz_${t} fuzz_main.cpp)
     target_compile_definitions(fuzz_${t} PRIVATE FUZZ_ENTRY=fuzz_${t})
     target_link_libraries(fuzz_${t} PRIVATE bracelet_fuzz_parsers)

@@ -13,6 +13,7 @@
 #include "io/imu_recording.hpp"
 #include "io/json.hpp"
 #include "sim/recording.hpp"
+#include "tag/tag_recording.hpp"
 #include "uwb/rcv_data.hpp"
 
 namespace bracelet::fuzz {
@@ -158,6 +159,15 @@ bool fuzz_recording(const std::uint8_t* data, std::size_t size) {
   if (!verdict(hostsim::read_recording(dir, rec, err), err)) return false;
   (void)verdict(hostsim::check_imu_streams_paired(rec, err), err);
   return true;
+}
+
+bool fuzz_tag_recording(const std::uint8_t* data, std::size_t size) {
+  const std::vector<std::string> names = {"anchors.csv", "imu_tag.csv", "uwb_tag.csv",
+                                          "reference.csv", "tag.json"};
+  const std::string dir = folder_of("tag_recording", names, parts_of(text_of(data, size)));
+  hostsim::TagRecording rec;
+  std::string err;
+  return verdict(hostsim::read_tag_recording(dir, rec, err), err);
 }
 
 bool fuzz_config(const std::uint8_t* data, std::size_t size) {

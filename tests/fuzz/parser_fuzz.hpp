@@ -12,6 +12,7 @@
 //   rcv_uwb    anchor.yaml, gt.csv, anchor_1.csv, anchor_2.csv, ...
 //   recording  anchors.csv, arm.json, imu_upper_arm.csv, imu_forearm.csv, uwb_upper_arm.csv,
 //              uwb_forearm.csv, reference.csv
+//   tag_recording  anchors.csv, imu_tag.csv, uwb_tag.csv, reference.csv, tag.json
 // (a part that is not there is a file that is not there).
 #pragma once
 
@@ -20,12 +21,13 @@
 
 namespace bracelet::fuzz {
 
-bool fuzz_trace(const std::uint8_t* data, std::size_t size);      ///< hal/replay parse_trace
-bool fuzz_csv(const std::uint8_t* data, std::size_t size);        ///< .csv load_imu_recording
-bool fuzz_json(const std::uint8_t* data, std::size_t size);       ///< host-sim Json::parse
-bool fuzz_mat(const std::uint8_t* data, std::size_t size);        ///< .mat load_imu_recording
-bool fuzz_rcv_uwb(const std::uint8_t* data, std::size_t size);    ///< load_rcv_sequence
-bool fuzz_recording(const std::uint8_t* data, std::size_t size);  ///< read_recording
-bool fuzz_config(const std::uint8_t* data, std::size_t size);     ///< bracelet parse_config
+bool fuzz_trace(const std::uint8_t* data, std::size_t size);          ///< hal/replay parse_trace
+bool fuzz_csv(const std::uint8_t* data, std::size_t size);            ///< .csv load_imu_recording
+bool fuzz_json(const std::uint8_t* data, std::size_t size);           ///< host-sim Json::parse
+bool fuzz_mat(const std::uint8_t* data, std::size_t size);            ///< .mat load_imu_recording
+bool fuzz_rcv_uwb(const std::uint8_t* data, std::size_t size);        ///< load_rcv_sequence
+bool fuzz_recording(const std::uint8_t* data, std::size_t size);      ///< read_recording
+bool fuzz_config(const std::uint8_t* data, std::size_t size);         ///< bracelet parse_config
+bool fuzz_tag_recording(const std::uint8_t* data, std::size_t size);  ///< read_tag_recording
 
 }  // namespace bracelet::fuzz

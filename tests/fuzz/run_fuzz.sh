@@ -15,7 +15,7 @@ secs="${1:-30}"
 out="${2:-$root/build-fuzz}"
 shift $(($# > 2 ? 2 : $#))
 targets=("$@")
-[[ ${#targets[@]} -gt 0 ]] || targets=(trace csv json mat rcv_uwb recording config twr_frame)
+[[ ${#targets[@]} -gt 0 ]] || targets=(trace csv json mat rcv_uwb recording config tag_recording twr_frame)
 jobs="${JOBS:-2}"
 
 cxx=$(command -v clang++-14 || command -v clang++ || true)

@@ -76,10 +76,14 @@ struct Parser {
   bool (*entry)(const std::uint8_t*, std::size_t);
 };
 const Parser kParsers[] = {
-    {"trace", bracelet::fuzz::fuzz_trace},     {"csv", bracelet::fuzz::fuzz_csv},
-    {"json", bracelet::fuzz::fuzz_json},       {"mat", bracelet::fuzz::fuzz_mat},
-    {"rcv_uwb", bracelet::fuzz::fuzz_rcv_uwb}, {"recording", bracelet::fuzz::fuzz_recording},
+    {"trace", bracelet::fuzz::fuzz_trace},
+    {"csv", bracelet::fuzz::fuzz_csv},
+    {"json", bracelet::fuzz::fuzz_json},
+    {"mat", bracelet::fuzz::fuzz_mat},
+    {"rcv_uwb", bracelet::fuzz::fuzz_rcv_uwb},
+    {"recording", bracelet::fuzz::fuzz_recording},
     {"config", bracelet::fuzz::fuzz_config},
+    {"tag_recording", bracelet::fuzz::fuzz_tag_recording},
 };
 
 class ParserCorpus : public ::testing::TestWithParam<Parser> {};

@@ -80,8 +80,9 @@ TEST(TagEval, WritesEstimatesAndSummaryOnASyntheticFolder) {
   const Eigen::Vector3d a[5] = {
       {0, 0, 0}, {2.61, 2.67, 0}, {5.52, 0.05, 1.86}, {3.12, -2.59, 1.85}, {5.5, 0, 0}};
   const Eigen::Vector3d p(2, 1, 1);
-  std::ofstream(d / "anchors.csv") << "id,x_m,y_m,z_m\n7475,0,0,0\n9524,2.61,2.67,0\n"
-                                      "10548,5.52,0.05,1.86\n15155,3.12,-2.59,1.85\n20276,5.5,0,0\n";
+  std::ofstream(d / "anchors.csv")
+      << "id,x_m,y_m,z_m\n7475,0,0,0\n9524,2.61,2.67,0\n"
+         "10548,5.52,0.05,1.86\n15155,3.12,-2.59,1.85\n20276,5.5,0,0\n";
   {
     std::ofstream f(d / "imu_tag.csv");
     f.precision(12);

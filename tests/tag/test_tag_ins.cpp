@@ -224,9 +224,10 @@ TEST(TagIns, HeadingConvergesFrom180DegreesOff) {
     EXPECT_EQ(r.gravity_sign, 1) << yaw0_deg;
     EXPECT_LT(r.heading_err_end_deg, 5.0) << yaw0_deg;
     EXPECT_LT(r.pos_rmse_after_m, 0.08) << yaw0_deg;
-    std::printf("yaw0 %.0f deg: hypothesis %d, heading error at 40 s %.2f deg, position RMSE "
-                "after 25 s %.3f m\n",
-                yaw0_deg, r.selected, r.heading_err_end_deg, r.pos_rmse_after_m);
+    std::printf(
+        "yaw0 %.0f deg: hypothesis %d, heading error at 40 s %.2f deg, position RMSE "
+        "after 25 s %.3f m\n",
+        yaw0_deg, r.selected, r.heading_err_end_deg, r.pos_rmse_after_m);
   }
 }
 

@@ -77,8 +77,9 @@ TEST(TagRecording, ReadsAGoodFolder) {
 
 TEST(TagRecording, OptionalFilesAndMagnetometer) {
   const fs::path d = folder();
-  write(d / "imu_tag.csv", "mx,t_s,gx,gy,gz,ax,ay,az,my,mz\n20,1,0,0,0,0,0,9.8,0,-40\n"
-                           "21,1.01,0,0,0,0,0,9.8,0,-40\n");
+  write(d / "imu_tag.csv",
+        "mx,t_s,gx,gy,gz,ax,ay,az,my,mz\n20,1,0,0,0,0,0,9.8,0,-40\n"
+        "21,1.01,0,0,0,0,0,9.8,0,-40\n");
   hs::TagRecording r;
   std::string err;
   ASSERT_TRUE(hs::read_tag_recording(d.string(), r, err)) << err;
@@ -133,7 +134,8 @@ TEST(TagRecording, ImuErrors) {
       {"t_s,gx,gy,gz,ax,ay,az\n1,0,0,0,0,0,9\n1,0,0,0,0,0,9\n", "imu_tag.csv:3: column 't_s'"},
       {"t_s,gx,gy,gz,ax,ay,az\n1,0,0,0,0,0,9\n2,0,0x10,0,0,0,9\n", "imu_tag.csv:3: column 'gy'"},
       {"t_s,gx,gy,gz,ax,ay,az\n1,0,0,0,0,0,9\n2,0,0,0,,0,9\n", "imu_tag.csv:3: column 'ax'"},
-      {"t_s,gx,gy,gz,ax,ay,az,mx,my\n1,0,0,0,0,0,9,1,1\n", "imu_tag.csv:1: header has no column 'mz'"},
+      {"t_s,gx,gy,gz,ax,ay,az,mx,my\n1,0,0,0,0,0,9,1,1\n",
+       "imu_tag.csv:1: header has no column 'mz'"},
       {"t_s,gx,gy,gz,ax,ay\n1,0,0,0,0,0\n", "imu_tag.csv:1: header has no column 'az'"},
       {"t_s,gx,gy,gz,ax,ay,az,temp\n1,0,0,0,0,0,9,20\n", "imu_tag.csv:1: column 'temp'"},
   };

@@ -25,8 +25,8 @@ bool load(hs::TagRecording& rec) {
 }
 
 void print(const char* m, const hs::TagRmse& r) {
-  std::printf("walk1 %-10s RMSE x %.4f y %.4f z %.4f horizontal %.4f 3D %.4f m (%d rows)\n", m,
-              r.x, r.y, r.z, r.horizontal, r.d3, r.n);
+  std::printf("walk1 %-10s RMSE x %.4f y %.4f z %.4f horizontal %.4f 3D %.4f m (%d rows)\n", m, r.x,
+              r.y, r.z, r.horizontal, r.d3, r.n);
 }
 
 }  // namespace

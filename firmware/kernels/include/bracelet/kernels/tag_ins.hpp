@@ -29,11 +29,11 @@
 //   each yaw twice, with gravity along -z and along +z of the anchor frame: ranges cannot tell an
 //   anchor frame from its mirror image, and a recording's may be one (walk1's is: with gravity
 //   along -z the IMU's vertical acceleration is the opposite of the reference's); the ranges'
-//   likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it instead). Each accumulates the
-//   negative log-likelihood of its range innovations (y^2 / S + ln S; a gated range counts
-//   gate_chi2 + ln S); once one leads all others by select_margin for select_hold_s in a row, the
-//   others are dropped and that one runs alone (hypotheses whose heading has converged to within
-//   10 deg of the leader's are not rivals). Until then the output is the current leader (all
+//   likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it instead). Each
+//   accumulates the negative log-likelihood of its range innovations (y^2 / S + ln S; a gated range
+//   counts gate_chi2 + ln S); once one leads all others by select_margin for select_hold_s in a
+//   row, the others are dropped and that one runs alone (hypotheses whose heading has converged to
+//   within 10 deg of the leader's are not rivals). Until then the output is the current leader (all
 //   agree in position while the tag stands still and the yaw is unobservable).
 // Time never enters as an absolute value: the caller passes the time since the previous call.
 // Pure: no heap, no I/O, no exceptions; templated on the scalar (double, float).
@@ -219,9 +219,8 @@ class TagInsEkf {
       d.status = UpdateStatus::kInvalidModel;
       return d;
     }
-    const TagRangeModel<T> m =
-        tag_range_model(x_, anchors_[k].p_nav_m, T(anchors_[k].range_bias_m + br_[k]),
-                        params_.min_distance_m);
+    const TagRangeModel<T> m = tag_range_model(
+        x_, anchors_[k].p_nav_m, T(anchors_[k].range_bias_m + br_[k]), params_.min_distance_m);
     if (!m.valid) {
       d.status = UpdateStatus::kInvalidModel;
       return d;
@@ -244,8 +243,8 @@ class TagInsEkf {
     }
     nll_ += y * y / s + log(s);
     VecN<T, kN> dx = VecN<T, kN>::Zero();
-    d.status = rank1_update<T, kN>(dx, P_, ph, T(hph + r / d.weight), y,
-                                   kTagInsCoreStates + n_anchors_);
+    d.status =
+        rank1_update<T, kN>(dx, P_, ph, T(hph + r / d.weight), y, kTagInsCoreStates + n_anchors_);
     d.rejected = d.status != UpdateStatus::kApplied;
     if (!d.rejected) {
       tag_ins_inject(x_, dx);

@@ -10,7 +10,8 @@
 // l = l^ + dl (constant). SI units.
 //
 // Nominal propagation over dt with the body rate w and the specific force f (zero-order hold):
-//   a = C(q) (f - ba) + g,  p' = p + v dt + a dt^2 / 2,  v' = v + a dt,  q' = q (x) Exp((w - bg) dt).
+//   a = C(q) (f - ba) + g,  p' = p + v dt + a dt^2 / 2,  v' = v + a dt,  q' = q (x) Exp((w - bg)
+//   dt).
 // Its first-order error transition (exact derivatives of the above at the nominal, tested):
 //   dp' = dp + dv dt + (dt^2 / 2) (-[C(f - ba)]x dtheta - C dba)
 //   dv' = dv + dt (-[C(f - ba)]x dtheta - C dba)
@@ -41,8 +42,8 @@ struct TagInsNominal {
   Vec3<T> p_nav_m = Vec3<T>::Zero();
   Vec3<T> v_nav_m_s = Vec3<T>::Zero();
   Quat<T> q_nav_body = Quat<T>(T(1), T(0), T(0), T(0));
-  Vec3<T> bg_rad_s = Vec3<T>::Zero();  ///< gyro bias, body frame
-  Vec3<T> ba_m_s2 = Vec3<T>::Zero();   ///< accelerometer bias, body frame
+  Vec3<T> bg_rad_s = Vec3<T>::Zero();      ///< gyro bias, body frame
+  Vec3<T> ba_m_s2 = Vec3<T>::Zero();       ///< accelerometer bias, body frame
   Vec3<T> lever_body_m = Vec3<T>::Zero();  ///< IMU to UWB antenna, body frame
 };
 
@@ -54,8 +55,9 @@ inline Vec3<T> tag_ins_gravity(T g_m_s2) {
 
 /// One strapdown step of the nominal state over dt (see the file comment).
 template <typename T>
-inline TagInsNominal<T> tag_ins_propagate_nominal(const TagInsNominal<T>& x, const Vec3<T>& gyr_rad_s,
-                                                  const Vec3<T>& acc_m_s2, T dt_s, T g_m_s2) {
+inline TagInsNominal<T> tag_ins_propagate_nominal(const TagInsNominal<T>& x,
+                                                  const Vec3<T>& gyr_rad_s, const Vec3<T>& acc_m_s2,
+                                                  T dt_s, T g_m_s2) {
   TagInsNominal<T> y = x;
   const Mat3<T> c = quat_to_rotmat(x.q_nav_body);
   const Vec3<T> a = c * Vec3<T>(acc_m_s2 - x.ba_m_s2) + tag_ins_gravity(g_m_s2);
@@ -102,7 +104,7 @@ inline void tag_ins_inject(TagInsNominal<T>& x, const Eigen::MatrixBase<Derived>
 
 template <typename T>
 struct TagRangeModel {
-  T range_m = T(0);                                              ///< predicted range [m]
+  T range_m = T(0);                                                 ///< predicted range [m]
   Eigen::Matrix<T, 1, 3> H_p = Eigen::Matrix<T, 1, 3>::Zero();      ///< d range / d dp
   Eigen::Matrix<T, 1, 3> H_theta = Eigen::Matrix<T, 1, 3>::Zero();  ///< d range / d dtheta
   Eigen::Matrix<T, 1, 3> H_l = Eigen::Matrix<T, 1, 3>::Zero();      ///< d range / d dl
