@@ -27,9 +27,8 @@
 //   kTagInsYawHypotheses filters whose yaws are spread over the circle, each with a yaw sigma of
 //   half the spacing (large yaw variance, still in the linear range). By default the bank holds
 //   each yaw twice, with gravity along -z and along +z of the anchor frame: ranges cannot tell an
-//   anchor frame from its mirror image, and a recording's may be one (walk1's is: with gravity
-//   along -z the IMU's vertical acceleration is the opposite of the reference's); the ranges'
-//   likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it instead). Each
+//   anchor frame from its mirror image, and a recording's may be one (host-sim/tag/README.md);
+//   the ranges' likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it instead). Each
 //   accumulates the negative log-likelihood of its range innovations (y^2 / S + ln S; a gated range
 //   counts gate_chi2 + ln S); once one leads all others by select_margin for select_hold_s in a
 //   row, the others are dropped and that one runs alone (hypotheses whose heading has converged to
@@ -67,24 +66,22 @@ struct TagInsParams {
   T gravity_m_s2 = T(9.81);
   /// Gravity along the anchor frame's -z (+1), +z (-1), or either (0: both are hypotheses of the
   /// bank and the ranges decide). A recording's anchor frame may be a mirror image of the room
-  /// (ranges do not tell a frame from its mirror image; walk1's is one: see
-  /// host-sim/tag/README.md); the INS then needs gravity along +z. Default 0.
+  /// (ranges do not tell a frame from its mirror image: host-sim/tag/README.md); the INS then
+  /// needs gravity along +z. Default 0.
   int gravity_sign = 0;
   /// Gyro white noise [rad/s/sqrt(Hz)]: the ICM-20948's 0.015 dps/sqrt(Hz) is 2.6e-4; taken x4
   /// (1e-3) for the time-stamp jitter of the samples (12.1-12.4 ms, up to 21 ms).
   T gyr_noise_rad_s_rthz = T(1e-3);
   /// Accelerometer white noise [m/s^2/sqrt(Hz)]: the ICM-20948's 230 ug/sqrt(Hz) is 2.3e-3; taken
   /// x20 (0.05) for what the model leaves out on a hand-held stick (the hand's shake, the IMU not
-  /// at the antenna, the sensor's scale errors: it reads 10.00 m/s^2 at rest). On walk1 0.01 /
-  /// 0.02 / 0.05 / 0.1 / 0.3 gave 0.269 / 0.235 / 0.209 / 0.210 / 0.228 m 3D.
+  /// at the antenna, the sensor's scale errors; the values tried: host-sim/tag/README.md).
   T acc_noise_m_s2_rthz = T(0.05);
   /// Bias random walks [rad/s^2/sqrt(Hz)], [m/s^3/sqrt(Hz)], range bias [m/sqrt(s)].
   T gyr_bias_rw = T(2e-5);
   T acc_bias_rw = T(5e-4);
   T range_bias_rw_m_rts = T(0.003);
   /// Range noise sigma [m]: the 7-13 cm spread of the ranges plus the pose-dependent part of the
-  /// range errors that the bias states do not take; 0.25 as UwbRobustParams (0.1 / 0.15 / 0.2 /
-  /// 0.3 on walk1: 0.658 / 0.246 / 0.215 / 0.209 m 3D, against 0.209 with 0.25).
+  /// range errors that the bias states do not take; 0.25 as UwbRobustParams.
   T range_sigma_m = T(0.25);
   /// Gate (chi-square, 1 dof), Huber threshold [sigma], absolute innovation bound [m].
   T gate_chi2 = T(9);
@@ -97,14 +94,13 @@ struct TagInsParams {
   T init_tilt_sigma_rad = T(0.05);
   T init_gyr_bias_sigma_rad_s = T(0.02);
   T init_acc_bias_sigma_m_s2 = T(0.2);
-  /// Range bias prior [m]: half the spread of walk1's biases (-0.18 to +0.12 m); at rest the
-  /// biases and the position cannot be told apart, and the full spread (0.1) let the biases take
-  /// part of a position error at the start (walk1: 0.1 / 0.05 / 0.03 / 0 gave 0.229 / 0.209 /
-  /// 0.203 / 0.215 m 3D).
+  /// Range bias prior [m]: half the spread of a real walk's biases (-0.18 to +0.12 m); at rest
+  /// the biases and the position cannot be told apart, and the full spread (0.1) let the biases
+  /// take part of a position error at the start.
   T init_range_bias_sigma_m = T(0.05);
   /// Lever arm IMU -> antenna, prior zero with this sigma per axis [m] (0: not estimated, the
-  /// default). The parts of a hand-held unit lie within some 20 cm of each other, but on walk1
-  /// estimating it made best worse (0.1 / 0.2: 0.230 / 0.287 against 0.209 m 3D), so it is off.
+  /// default). The parts of a hand-held unit lie within some 20 cm of each other, but estimating
+  /// it made best worse on the real walk, so it is off.
   T init_lever_sigma_m = T(0);
   /// Initialisation from the ranges (see the file comment).
   T init_window_s = T(0.3);
