@@ -28,12 +28,13 @@
 //   half the spacing (large yaw variance, still in the linear range). By default the bank holds
 //   each yaw twice, with gravity along -z and along +z of the anchor frame: ranges cannot tell an
 //   anchor frame from its mirror image, and a recording's may be one (host-sim/tag/README.md);
-//   the ranges' likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it instead). Each
-//   accumulates the negative log-likelihood of its range innovations (y^2 / S + ln S; a gated range
-//   counts gate_chi2 + ln S); once one leads all others by select_margin for select_hold_s in a
-//   row, the others are dropped and that one runs alone (hypotheses whose heading has converged to
-//   within 10 deg of the leader's are not rivals). Until then the output is the current leader (all
-//   agree in position while the tag stands still and the yaw is unobservable).
+//   the ranges' likelihood picks the sign with the yaw (TagInsParams::gravity_sign fixes it
+//   instead). Each accumulates the negative log-likelihood of its range innovations (y^2 / S + ln
+//   S; a gated range counts gate_chi2 + ln S); once one leads all others by select_margin for
+//   select_hold_s in a row, the others are dropped and that one runs alone (hypotheses whose
+//   heading has converged to within 10 deg of the leader's are not rivals). Until then the output
+//   is the current leader (all agree in position while the tag stands still and the yaw is
+//   unobservable).
 // Time never enters as an absolute value: the caller passes the time since the previous call.
 // Pure: no heap, no I/O, no exceptions; templated on the scalar (double, float).
 #pragma once
