@@ -284,8 +284,8 @@ TEST(UwbRcv, InjectedBiasSpecIsParsedStrictly) {
   EXPECT_EQ(b.anchor, 3);
   EXPECT_EQ(b.start_m, -0.4);
   EXPECT_EQ(b.end_m, 0.6);
-  for (const char* bad : {"0:0.4", "5:0.4", "2", "2:", "2:0x1", "2:inf", "2:nan", "2:0.4:",
-                          "2:6", "2:-5.5", "a:0.4", "02x:1", " 2:0.4", "2:0.4:0.5:1", "2:0.4abc"}) {
+  for (const char* bad : {"0:0.4", "5:0.4", "2", "2:", "2:0x1", "2:inf", "2:nan", "2:0.4:", "2:6",
+                          "2:-5.5", "a:0.4", "02x:1", " 2:0.4", "2:0.4:0.5:1", "2:0.4abc"}) {
     EXPECT_FALSE(hs::parse_injected_bias(bad, 4, b, why)) << bad;
     EXPECT_FALSE(why.empty()) << bad;
   }
