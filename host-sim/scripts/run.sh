@@ -8,7 +8,8 @@
 # plots and a 3D view per motion (BUILD/run/motionN/view.html), 4. the tightly coupled `best` on
 # held-out simulated seeds (kernel-level), 5. the same on paper-real, 6. the arm as worn (profile
 # worn: units turned any way, any facing, a carrying angle) bundled and replayed through the node
-# loop, with the reference's start and the node's own.
+# loop, with the reference's start and the node's own, 7. the tag mode's kernels on the real walk
+# (isas_walk/walk1) with a 3D view (BUILD/run/walk1/view.html).
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared/data}
@@ -74,6 +75,17 @@ echo "   through the calibration pose (the mountings from the still start) [cm] 
 echo "-- the same from the node's own start (the still start's accelerometer and magnetometer) --"
 "$hs" run-bundle "$out/worn-bundle" --out "$out/worn-own-start" --methods imu_rk4,uwb,imu_uwb,best \
   --no-plots 2>/dev/null | sed -n '/^Table 3/,$p' | grep -v '^summary'
+
+echo
+echo "== 7. The tag mode on a real walk (isas_walk/walk1: ICM-20948 and 5 UWB anchors, optical"
+echo "   reference), the kernels at the recording's time stamps (host-sim/tag/README.md) [m] =="
+if [[ -f "$shared/isas_walk/walk1/imu_tag.csv" ]]; then
+  "$hs" eval-tag "$shared/isas_walk/walk1" --out "$out/walk1"
+  "$hs" view "$out/walk1" --estimate "$out/walk1/best.csv" --recording "$shared/isas_walk/walk1" \
+    --out "$out/walk1/view.html" --title "walk1: best against the reference" | sed -n 1p
+else
+  echo "($shared/isas_walk/walk1 not found: skipped)"
+fi
 
 echo
 echo "results: $out/"
