@@ -40,8 +40,13 @@ run: build
 test-fast: build
 	@cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
+# The sanitizer build at -O1 with line tables only (-g1): ASan and UBSan reports keep file:line,
+# and the build takes about half the time of -O2 -g (the largest part of CI's time).
+SAN_FLAGS  ?= -O1 -g1 -DNDEBUG
+
 test-san: setup
 	@cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBRACELET_SANITIZE=ON \
+	  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$(SAN_FLAGS)" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$(SAN_FLAGS)" \
 	  -DBRACELET_BUILD_BENCH=OFF -DBRACELET_WERROR=ON $(CMAKE_ARGS) >/dev/null
 	@cmake --build $(BUILD_SAN) -j$(JOBS)
 	@cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
